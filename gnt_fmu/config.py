@@ -1,0 +1,362 @@
+"""Vehicle description: TOML layout, typed records and validation.
+
+A vehicle file is TOML with the tables ``[environment]``, ``[terrain]``,
+``[initial]``, an optional ``[model]`` and one ``[[segment]]`` per body
+(index 0 = tractor, then the trailers in order). The layout of the first four
+tables and of ``[[segment]]`` is a contract; see ``README.md``.
+
+Every quantity is SI. Units per key:
+
+=================  ======  ====================================================
+key                unit    meaning
+=================  ======  ====================================================
+segment.a          m       CoM ahead of the axle midpoint (negative: behind)
+segment.b          m       half track (axle midpoint to wheel centre)
+segment.L          m       hitch point to axle midpoint (trailers, > 0)
+segment.Lh         m       hitch behind the previous segment's axle (0 on-axle)
+segment.m          kg      body mass (without the two wheels)
+segment.I          kg m2   body yaw inertia about its CoM
+segment.r          m       wheel radius
+segment.m_w        kg      mass of one wheel
+segment.I_w        kg m2   spin inertia of one wheel about its axle
+segment.Cd         1       aerodynamic drag coefficient
+segment.A          m2      frontal area
+environment.g      m/s2    gravitational acceleration
+environment.rho_air kg/m3  air density
+terrain.mu_rr      1       rolling-resistance coefficient (number or per segment)
+terrain.slope      1       constant gradient [dh/dx, dh/dy]
+terrain.heightmap  -       CSV file of a gridded height field [m] (see terrain.py)
+initial.x, y       m       tractor axle midpoint
+initial.psi        rad     headings of segments 0..N (or psi0 + beta[1..N])
+initial.omega_r0   rad/s   right tractor wheel spin rate (l: left)
+model.*            -       numerical regularisations and the jackknife limit
+=================  ======  ====================================================
+
+Validation collects every problem and raises one :class:`ConfigError` whose
+message lists them, each as ``key.path = value: rule``.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+SEGMENT_KEYS = ("a", "b", "L", "Lh", "m", "I", "r", "m_w", "I_w", "Cd", "A")
+
+
+class ConfigError(ValueError):
+    """A vehicle description breaks one or more rules.
+
+    ``problems`` holds one message per problem, each naming the key path, the
+    value and the rule, e.g. ``segment[2].L = 0: must be > 0``.
+    """
+
+    def __init__(self, problems: list[str], source: str | None = None):
+        self.problems = list(problems)
+        self.source = source
+        head = f"invalid vehicle description{f' {source}' if source else ''}"
+        super().__init__(head + ":\n  " + "\n  ".join(self.problems))
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One rigid body on one axle (tractor or trailer); SI units, see module doc."""
+
+    a: float
+    b: float
+    L: float
+    Lh: float
+    m: float
+    I: float
+    r: float
+    m_w: float
+    I_w: float
+    Cd: float = 0.0
+    A: float = 0.0
+
+
+@dataclass(frozen=True)
+class Environment:
+    g: float = 9.81          # m/s2
+    rho_air: float = 1.2     # kg/m3
+
+
+@dataclass(frozen=True)
+class TerrainSpec:
+    """Terrain as written in the file; :mod:`gnt_fmu.terrain` turns it into a field."""
+
+    mu_rr: tuple[float, ...]            # 1, one value per segment
+    slope: tuple[float, float] = (0.0, 0.0)   # 1, [dh/dx, dh/dy]
+    heightmap: Path | None = None       # CSV of a gridded height field [m]
+
+
+@dataclass(frozen=True)
+class InitialState:
+    x: float = 0.0           # m
+    y: float = 0.0           # m
+    psi: tuple[float, ...] = (0.0,)   # rad, headings of segments 0..N
+    omega_r0: float = 0.0    # rad/s
+    omega_l0: float = 0.0    # rad/s
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Regularisations of non-smooth laws and the jackknife stop.
+
+    ``v_eps_roll`` [m/s]: rolling resistance uses ``tanh(v / v_eps_roll)`` as a
+    smooth sign. ``omega_eps_brake`` [rad/s]: the same for the friction brake.
+    ``v_eps_drag`` [m/s]: the epsilon of eq. 4.62. ``jackknife_limit`` [rad]: the
+    simulation stops when any ``|beta_i|`` exceeds it.
+    """
+
+    v_eps_roll: float = 0.01
+    omega_eps_brake: float = 0.05
+    v_eps_drag: float = 1e-3
+    jackknife_limit: float = 1.5
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A validated vehicle description. Build with :func:`load_vehicle` or
+    :func:`vehicle_from_dict`; never mutate (use :func:`dataclasses.replace`)."""
+
+    segments: tuple[Segment, ...]
+    environment: Environment = field(default_factory=Environment)
+    terrain: TerrainSpec | None = None
+    initial: InitialState | None = None
+    options: ModelOptions = field(default_factory=ModelOptions)
+    name: str = ""
+
+    @property
+    def n_trailers(self) -> int:
+        return len(self.segments) - 1
+
+    def column(self, key: str) -> np.ndarray:
+        """Parameter ``key`` of every segment as a float array of length N + 1."""
+        return np.array([getattr(s, key) for s in self.segments], dtype=float)
+
+
+# --------------------------------------------------------------------------
+# validation helpers: each appends messages to `problems` and never raises
+# --------------------------------------------------------------------------
+def _fmt(value: Any) -> str:
+    if isinstance(value, float) and value.is_integer():
+        return str(int(value))
+    return repr(value) if isinstance(value, str) else str(value)
+
+
+def _number(problems: list[str], path: str, value: Any, rule: str = "finite") -> float | None:
+    """Check a real number against ``rule`` ('finite', '> 0', '>= 0')."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        problems.append(f"{path} = {_fmt(value)}: must be a number")
+        return None
+    value = float(value)
+    if not math.isfinite(value):
+        problems.append(f"{path} = {_fmt(value)}: must be finite")
+        return None
+    if rule == "> 0" and not value > 0:
+        problems.append(f"{path} = {_fmt(value)}: must be > 0")
+        return None
+    if rule == ">= 0" and not value >= 0:
+        problems.append(f"{path} = {_fmt(value)}: must be >= 0")
+        return None
+    return value
+
+
+def _unknown_keys(problems: list[str], path: str, table: dict, allowed) -> None:
+    for key in table:
+        if key not in allowed:
+            problems.append(f"{path}{key}: unknown key (allowed: {', '.join(allowed)})")
+
+
+def _table(problems: list[str], raw: dict, name: str) -> dict:
+    value = raw.get(name, {})
+    if not isinstance(value, dict):
+        problems.append(f"{name} = {_fmt(value)}: must be a table")
+        return {}
+    return value
+
+
+_SEGMENT_RULES = {"a": "finite", "b": "> 0", "L": "> 0", "Lh": "finite", "m": "> 0",
+                  "I": "> 0", "r": "> 0", "m_w": ">= 0", "I_w": ">= 0", "Cd": ">= 0", "A": ">= 0"}
+_SEGMENT_DEFAULTS = {"Cd": 0.0, "A": 0.0}
+
+
+def _segments(problems: list[str], raw: dict) -> list[Segment]:
+    tables = raw.get("segment")
+    if not isinstance(tables, list) or not tables:
+        problems.append("segment: missing: at least one [[segment]] table (the tractor) is required")
+        return []
+    segments = []
+    for i, table in enumerate(tables):
+        path = f"segment[{i}]."
+        _unknown_keys(problems, path, table, SEGMENT_KEYS)
+        values = {}
+        for key, rule in _SEGMENT_RULES.items():
+            if key not in table:
+                if key in _SEGMENT_DEFAULTS:
+                    values[key] = _SEGMENT_DEFAULTS[key]
+                elif i == 0 and key in ("L", "Lh"):
+                    values[key] = 0.0     # the tractor has no hitch
+                else:
+                    problems.append(f"{path}{key}: missing (required)")
+                continue
+            # the tractor's L and Lh are ignored, so only check they are numbers
+            effective = "finite" if (i == 0 and key in ("L", "Lh")) else rule
+            values[key] = _number(problems, path + key, table[key], effective)
+        if all(v is not None for v in values.values()) and len(values) == len(SEGMENT_KEYS):
+            segments.append(Segment(**values))
+        else:
+            segments.append(None)  # keep indices aligned; the error is already listed
+    return segments
+
+
+def _environment(problems: list[str], raw: dict) -> Environment:
+    table = _table(problems, raw, "environment")
+    _unknown_keys(problems, "environment.", table, ("g", "rho_air"))
+    g = _number(problems, "environment.g", table.get("g", 9.81), ">= 0")
+    rho = _number(problems, "environment.rho_air", table.get("rho_air", 1.2), ">= 0")
+    return Environment(g=g if g is not None else 9.81, rho_air=rho if rho is not None else 1.2)
+
+
+def _number_list(problems: list[str], path: str, value: Any, length: int, rule: str) -> list | None:
+    if not isinstance(value, list):
+        problems.append(f"{path} = {_fmt(value)}: must be a list of {length} numbers")
+        return None
+    if len(value) != length:
+        problems.append(f"{path} = {_fmt(value)}: must have {length} entries (one per "
+                        f"{'segment' if path.endswith(('mu_rr', 'psi')) else 'item'}), has {len(value)}")
+        return None
+    out = [_number(problems, f"{path}[{k}]", v, rule) for k, v in enumerate(value)]
+    return None if any(v is None for v in out) else out
+
+
+def _terrain(problems: list[str], raw: dict, n_segments: int, base_dir: Path | None) -> TerrainSpec:
+    table = _table(problems, raw, "terrain")
+    _unknown_keys(problems, "terrain.", table, ("mu_rr", "slope", "heightmap"))
+    mu = table.get("mu_rr", 0.0)
+    if isinstance(mu, list):
+        mu_list = _number_list(problems, "terrain.mu_rr", mu, n_segments, ">= 0") or [0.0] * n_segments
+    else:
+        value = _number(problems, "terrain.mu_rr", mu, ">= 0")
+        mu_list = [value if value is not None else 0.0] * n_segments
+    slope = _number_list(problems, "terrain.slope", table.get("slope", [0.0, 0.0]), 2, "finite")
+    heightmap = None
+    if "heightmap" in table:
+        name = table["heightmap"]
+        if not isinstance(name, str) or not name:
+            problems.append(f"terrain.heightmap = {_fmt(name)}: must be a file name (CSV)")
+        else:
+            heightmap = Path(name) if Path(name).is_absolute() or base_dir is None else base_dir / name
+            if not heightmap.is_file():
+                problems.append(f"terrain.heightmap = {_fmt(name)}: file not found ({heightmap})")
+    return TerrainSpec(mu_rr=tuple(mu_list), slope=tuple(slope or (0.0, 0.0)), heightmap=heightmap)
+
+
+def _initial(problems: list[str], raw: dict, n_segments: int) -> InitialState:
+    table = _table(problems, raw, "initial")
+    allowed = ("x", "y", "psi", "psi0", "beta", "omega_r0", "omega_l0")
+    _unknown_keys(problems, "initial.", table, allowed)
+    scalars = {k: _number(problems, f"initial.{k}", table.get(k, 0.0))
+               for k in ("x", "y", "omega_r0", "omega_l0")}
+    scalars = {k: (v if v is not None else 0.0) for k, v in scalars.items()}
+    if "psi" in table and ("beta" in table or "psi0" in table):
+        problems.append("initial.psi: give either psi (headings) or psi0 and beta (joint angles), not both")
+        psi = [0.0] * n_segments
+    elif "psi" in table:
+        psi = _number_list(problems, "initial.psi", table["psi"], n_segments, "finite") or [0.0] * n_segments
+    else:
+        psi0 = _number(problems, "initial.psi0", table.get("psi0", 0.0)) or 0.0
+        beta = _number_list(problems, "initial.beta", table.get("beta", [0.0] * (n_segments - 1)),
+                            n_segments - 1, "finite") or [0.0] * (n_segments - 1)
+        psi = [psi0]
+        for b in beta:                       # beta_i = psi_{i-1} - psi_i
+            psi.append(psi[-1] - b)
+    return InitialState(psi=tuple(psi), **scalars)
+
+
+def _options(problems: list[str], raw: dict) -> ModelOptions:
+    table = _table(problems, raw, "model")
+    defaults = ModelOptions()
+    names = tuple(defaults.__dataclass_fields__)
+    _unknown_keys(problems, "model.", table, names)
+    values = {}
+    for name in names:
+        if name in table:
+            value = _number(problems, f"model.{name}", table[name], "> 0")
+            if value is not None:
+                values[name] = value
+    return replace(defaults, **values)
+
+
+def _check_geometry(problems: list[str], vehicle: Vehicle) -> None:
+    """Rules that involve several keys: static axle loads, initial jackknife."""
+    from .forces import static_axle_loads   # late import: forces depends on this module
+
+    loads = static_axle_loads(vehicle)
+    for i, load in enumerate(loads):
+        if not load > 0:
+            problems.append(
+                f"segment[{i}]: static axle load = {load:.6g} N: must be > 0 (the CoM offset a and the "
+                f"hitch offsets Lh put the weight of segment {i} on its hitch, so its axle would lift)")
+    psi = np.asarray(vehicle.initial.psi)
+    beta = psi[:-1] - psi[1:]
+    for i, angle in enumerate(beta, start=1):
+        if abs(angle) > vehicle.options.jackknife_limit:
+            problems.append(f"initial beta[{i}] = {angle:.6g} rad: must satisfy |beta| <= "
+                            f"model.jackknife_limit = {vehicle.options.jackknife_limit:.6g} rad")
+
+
+def vehicle_from_dict(raw: dict, base_dir: Path | None = None, name: str = "") -> Vehicle:
+    """Validate a parsed vehicle description; raise :class:`ConfigError` listing every problem."""
+    problems: list[str] = []
+    _unknown_keys(problems, "", raw, ("environment", "terrain", "initial", "model", "segment"))
+    segments = _segments(problems, raw)
+    n_segments = max(len(segments), 1)
+    environment = _environment(problems, raw)
+    terrain = _terrain(problems, raw, n_segments, base_dir)
+    initial = _initial(problems, raw, n_segments)
+    options = _options(problems, raw)
+    if not problems:
+        vehicle = Vehicle(segments=tuple(segments), environment=environment, terrain=terrain,
+                          initial=initial, options=options, name=name)
+        _check_geometry(problems, vehicle)
+    if problems:
+        raise ConfigError(problems, source=name or None)
+    return vehicle
+
+
+def load_vehicle(path: str | Path) -> Vehicle:
+    """Read and validate a vehicle TOML file (see the module docstring for the layout).
+
+    ``path`` may also be the name of a shipped preset (``G1T``, ``G2T``, ``G3T``,
+    ``unicycle``, ``husky_G2T``); see :func:`preset_path`.
+    """
+    path = Path(path)
+    if not path.exists() and path.suffix == "":
+        path = preset_path(str(path))
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError([f"cannot read vehicle file: {exc.strerror}"], source=str(path)) from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError([f"not valid TOML: {exc}"], source=str(path)) from None
+    return vehicle_from_dict(raw, base_dir=path.parent, name=str(path))
+
+
+PRESET_DIR = Path(__file__).with_name("presets")
+
+
+def preset_path(name: str) -> Path:
+    """Path of a shipped vehicle preset by name (file stem in ``gnt_fmu/presets``)."""
+    path = PRESET_DIR / f"{name}.toml"
+    if not path.is_file():
+        names = sorted(p.stem for p in PRESET_DIR.glob("*.toml"))
+        raise ConfigError([f"preset {name!r}: not found (available: {', '.join(names)})"])
+    return path

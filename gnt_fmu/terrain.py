@@ -1,0 +1,111 @@
+"""Terrain: height field h(x, y) [m] and its gradient.
+
+The model is planar: bodies move in the (x, y) plane and gravity enters through
+the potential ``V = sum_k m_k g h(p_k)`` (eq. 4.44 with the sign of the notes,
+point 5), so the generalized gravity force is ``-sum_k J_k^T m_k g grad h(p_k)``.
+
+A height field is the sum of a constant gradient ``slope = [dh/dx, dh/dy]`` and,
+optionally, a gridded height map read from CSV:
+
+.. code-block:: text
+
+    y\\x, 0.0, 1.0, 2.0, 3.0
+    0.0,  0.0, 0.1, 0.2, 0.3
+    1.0,  0.0, 0.1, 0.2, 0.3
+    ...
+
+The first row holds the x grid [m] (after one label cell), the first column the
+y grid [m], the rest the heights [m]. Both grids must be strictly increasing with
+at least 4 points, so a bicubic spline gives a height with a continuous
+gradient (what an error-controlled integrator needs). Outside the grid the
+spline's edge polynomials extrapolate; keep routes inside it.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+
+class HeightMapError(ValueError):
+    pass
+
+
+def read_heightmap(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Grid ``x`` (nx,), ``y`` (ny,) and heights ``H`` (ny, nx) [m] from a CSV file."""
+    try:
+        rows = [line.split(",") for line in Path(path).read_text().splitlines() if line.strip()]
+        x = np.array([float(v) for v in rows[0][1:]])
+        y = np.array([float(r[0]) for r in rows[1:]])
+        H = np.array([[float(v) for v in r[1:]] for r in rows[1:]])
+    except (OSError, ValueError, IndexError) as exc:
+        raise HeightMapError(f"terrain.heightmap = {str(path)!r}: cannot read a numeric grid ({exc})") from None
+    problems = []
+    for name, grid in (("x", x), ("y", y)):
+        if grid.size < 4 or np.any(np.diff(grid) <= 0):
+            problems.append(f"{name} grid must be strictly increasing with >= 4 points (has {grid.size})")
+    if H.shape != (y.size, x.size):
+        problems.append(f"heights must form a {y.size} x {x.size} table, got rows of unequal length")
+    if problems:
+        raise HeightMapError(f"terrain.heightmap = {str(path)!r}: " + "; ".join(problems))
+    return x, y, H
+
+
+class HeightField:
+    """h(x, y) = slope . (x, y) + spline(x, y); vectorised over points.
+
+    Parameters
+    ----------
+    slope : (2,) float
+        Constant gradient [1] (dh/dx, dh/dy).
+    heightmap : path or None
+        CSV grid (see module docstring).
+    """
+
+    def __init__(self, slope=(0.0, 0.0), heightmap: Path | None = None):
+        self.slope = np.asarray(slope, dtype=float)
+        self._spline = None
+        if heightmap is not None:
+            from scipy.interpolate import RectBivariateSpline
+
+            x, y, H = read_heightmap(heightmap)
+            self._spline = RectBivariateSpline(x, y, H.T, kx=3, ky=3)
+
+    @classmethod
+    def from_spec(cls, spec) -> "HeightField":
+        return cls(spec.slope, spec.heightmap)
+
+    @property
+    def is_plane(self) -> bool:
+        return self._spline is None
+
+    def height(self, xs, ys, extra_slope=(0.0, 0.0)) -> np.ndarray:
+        """h [m] at the points; ``extra_slope`` is a gradient added on top (FMU input)."""
+        xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+        sx = self.slope[0] + extra_slope[0]
+        sy = self.slope[1] + extra_slope[1]
+        h = sx * xs + sy * ys
+        if self._spline is not None:
+            h = h + self._spline.ev(xs, ys)
+        return h
+
+    def gradient(self, xs, ys, extra_slope=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+        """(dh/dx, dh/dy) [1] at the points."""
+        xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+        hx = np.full(xs.shape, self.slope[0] + extra_slope[0])
+        hy = np.full(xs.shape, self.slope[1] + extra_slope[1])
+        if self._spline is not None:
+            hx = hx + self._spline.ev(xs, ys, dx=1)
+            hy = hy + self._spline.ev(xs, ys, dy=1)
+        return hx, hy
+
+
+def cos_slope(hx, hy):
+    """cos of the terrain inclination, 1/sqrt(1 + |grad h|^2), for normal loads."""
+    return 1.0 / np.sqrt(1.0 + np.asarray(hx) ** 2 + np.asarray(hy) ** 2)
+
+
+def slope_angle_gradient(angle_deg: float) -> float:
+    """tan(angle) [1]: the gradient of a slope given in degrees (e.g. tan(1 deg))."""
+    return math.tan(math.radians(angle_deg))
