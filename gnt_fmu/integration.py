@@ -93,7 +93,7 @@ def advance(model, x0: np.ndarray, t0: float, t1: float, inputs: Callable[[float
                     t_eval=np.array([t1]) if t_eval is None else t_eval, events=events)
     if sol.status == -1:
         raise RuntimeError(f"integration failed at t = {sol.t[-1] if sol.t.size else t0:.6g} s: {sol.message}")
-    t, x = sol.t, sol.y.T
+    t, x = np.asarray(sol.t), np.asarray(sol.y).reshape(x0.size, -1).T
     jackknife = None
     if sol.status == 1 and sol.t_events[0].size:
         t_stop, x_stop = float(sol.t_events[0][0]), sol.y_events[0][0]

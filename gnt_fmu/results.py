@@ -1,0 +1,72 @@
+"""Results files: the CSV table and a JSON sidecar with units and run information.
+
+``OUT.csv`` has a ``time`` column [s], the model outputs (named as the GNT FMU's
+outputs) and the input signals; ``OUT.meta.json`` gives each column's unit and
+description, the vehicle file, tolerances and how the run ended.
+"""
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .variables import output_variables
+
+INPUT_DESCRIPTIONS = {
+    "tau_r0": "drive torque on the right tractor wheel",
+    "tau_l0": "drive torque on the left tractor wheel",
+    "tau_brake_r0": "friction-brake torque magnitude, right tractor wheel",
+    "tau_brake_l0": "friction-brake torque magnitude, left tractor wheel",
+    "slope_x": "extra terrain gradient dh/dx",
+    "slope_y": "extra terrain gradient dh/dy",
+}
+
+
+def column_names(result) -> list[str]:
+    return ["time", *result.columns, *result.inputs]
+
+
+def write_csv(result, path: str | Path) -> Path:
+    """Write ``result`` as CSV (full float precision); returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    names = column_names(result)
+    table = np.column_stack([result[name] for name in names])
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(names)
+        writer.writerows([[repr(float(v)) for v in row] for row in table])
+    return path
+
+
+def write_metadata(result, path: str | Path, **run_info) -> Path:
+    """Sidecar JSON: units and descriptions per column, plus ``run_info``."""
+    path = Path(path)
+    n_segments = sum(1 for name in result.columns if name.startswith("psi"))
+    described = output_variables(n_segments)
+    columns = {"time": {"unit": "s", "description": "simulation time"}}
+    for name in result.columns:
+        unit, text = described[name]
+        columns[name] = {"unit": unit, "description": text}
+    for name in result.inputs:
+        columns[name] = {"unit": result.units[name], "description": INPUT_DESCRIPTIONS[name]}
+    meta = {
+        "columns": columns,
+        "completed": result.completed,
+        "stop_message": result.jackknife.message if result.jackknife else None,
+        "stats": result.stats,
+        **run_info,
+    }
+    path.write_text(json.dumps(meta, indent=2, default=str))
+    return path
+
+
+def read_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """Read a results CSV back as name -> array."""
+    with Path(path).open() as handle:
+        reader = csv.reader(handle)
+        names = next(reader)
+        data = np.array([[float(v) for v in row] for row in reader])
+    return {name: data[:, k] for k, name in enumerate(names)}

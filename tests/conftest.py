@@ -1,0 +1,43 @@
+"""Shared helpers: vehicle descriptions written as the TOML layout users write."""
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from gnt_fmu.config import vehicle_from_dict
+
+TABLE_6_1 = dict(a=0.05, b=0.24, L=0.25, Lh=0.20, m=16.0, I=0.537, r=0.095, m_w=0.5, I_w=0.0023, Cd=0.0, A=0.0)
+
+
+def vehicle_dict(n_trailers: int, hitch_offsets=None, mu_rr=0.0, slope=(0.0, 0.0), Cd=0.0, A=0.0,
+                 rho_air=1.2, g=9.81, psi=None, omega=(0.0, 0.0), model=None, **segment_overrides):
+    """A raw vehicle description: Table 6.1 segments, optional per-trailer Lh list."""
+    segments = []
+    for i in range(n_trailers + 1):
+        seg = dict(TABLE_6_1, Cd=Cd, A=A, **segment_overrides)
+        if i == 0:
+            seg.update(L=0.0, Lh=0.0)
+        elif hitch_offsets is not None:
+            seg["Lh"] = hitch_offsets[i - 1]
+        segments.append(seg)
+    raw = {
+        "environment": {"g": g, "rho_air": rho_air},
+        "terrain": {"mu_rr": mu_rr, "slope": list(slope)},
+        "initial": {"x": 0.0, "y": 0.0, "psi": list(psi if psi is not None else [0.0] * (n_trailers + 1)),
+                    "omega_r0": omega[0], "omega_l0": omega[1]},
+        "segment": segments,
+    }
+    if model:
+        raw["model"] = model
+    return raw
+
+
+def make_vehicle(n_trailers: int, **kwargs):
+    return vehicle_from_dict(copy.deepcopy(vehicle_dict(n_trailers, **kwargs)))
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261213)
