@@ -114,7 +114,7 @@ class ModelOptions:
     """
 
     v_eps_roll: float = 0.01
-    omega_eps_brake: float = 0.05
+    omega_eps_brake: float = 0.01
     v_eps_drag: float = 1e-3
     jackknife_limit: float = 1.5
 

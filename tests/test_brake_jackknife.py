@@ -1,0 +1,50 @@
+"""Friction brake only dissipates; jackknife stops the run with a clear message."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gnt_fmu.simulation import simulate
+
+from conftest import make_vehicle
+
+
+def test_brake_stops_the_vehicle_without_reversing():
+    omega = 2.0 / 0.095
+    vehicle = make_vehicle(1, omega=(omega, omega))
+    res = simulate(vehicle, 0.0, 0.0, t_end=6.0, dt_out=0.01, tau_brake_r=1.0, tau_brake_l=1.0)
+    assert res["v0"].min() > -1e-7          # integrator round-off only
+    assert res["v0"][-1] < 1e-3
+    assert (res["P_brake"] >= 0).all()
+    assert res["E_brake"][-1] == pytest.approx(res["KE"][0] - res["KE"][-1], rel=1e-7)
+
+
+def test_brake_holds_on_a_slope_with_small_creep():
+    """Regularised Coulomb brake: on tan(5 deg) a 2 N m brake holds the G1T to < 1.5 mm/s creep."""
+    vehicle = make_vehicle(1, slope=(math.tan(math.radians(5)), 0.0))
+    res = simulate(vehicle, 0.0, 0.0, t_end=10.0, dt_out=0.1, tau_brake_r=2.0, tau_brake_l=2.0)
+    assert abs(res["v0"][-1]) < 1.5e-3
+    assert res["x0"][-1] < 0          # creeps downhill, never uphill
+
+
+def test_brake_torque_sign_is_ignored():
+    """A negative brake command is taken as its magnitude: still only dissipates."""
+    omega = 1.0 / 0.095
+    vehicle = make_vehicle(0, omega=(omega, omega))
+    res = simulate(vehicle, 0.0, 0.0, t_end=2.0, dt_out=0.1, tau_brake_r=-0.5, tau_brake_l=-0.5)
+    assert res["v0"][-1] < res["v0"][0]
+
+
+def test_jackknife_stops_with_time_joint_and_angle():
+    """Reversing a G2T is unstable: the run stops at the limit and keeps the samples before it."""
+    omega = -1.0 / 0.095
+    vehicle = make_vehicle(2, psi=[0.0, 0.02, 0.0], omega=(omega, omega), model={"jackknife_limit": 1.0})
+    res = simulate(vehicle, -0.3, -0.3, t_end=30.0, dt_out=0.1)
+    assert not res.completed
+    jk = res.jackknife
+    assert abs(abs(jk.angle) - 1.0) < 1e-9 and jk.joint in (1, 2)
+    assert 0 < jk.time < 30 and res.time[-1] == pytest.approx(jk.time)
+    assert f"|beta{jk.joint}| = 1 rad" in jk.message and f"t = {jk.time:.6g} s" in jk.message
+    assert np.abs(np.column_stack((res["beta1"], res["beta2"]))).max() <= 1.0 + 1e-9
