@@ -29,8 +29,11 @@ The wheels' yaw inertia about the vertical axis is taken as part of ``I_i``.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from . import forces
 from .kinematics import ChainGeometry, n_coordinates, point_jacobian, heading_index, wheel_index
 
 
@@ -41,30 +44,77 @@ def segment_inertias(vehicle) -> tuple[np.ndarray, np.ndarray]:
     return inertia + m * a ** 2 + 2.0 * b ** 2 * wheel, m + 2.0 * wheel
 
 
-def gyroscopic_terms(m_a: np.ndarray, w: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """h_i = (m a w v, -m a w^2) per segment, shape (N+1, 2)."""
-    return np.column_stack((m_a * w * v, -m_a * w * w))
+@dataclass
+class ReducedEquations:
+    """Terms of eq. 4.78 at one state, and the powers found on the way.
+
+    ``Mbar`` (2, 2) [kg m2]; ``Cbar``, ``Gbar``, ``Qbar`` (2,) [N m] on the
+    left-hand side; ``p_grav`` (= Gbar . nu), ``p_roll``, ``p_drag`` [W];
+    ``drag_force`` per body [N].
+    """
+
+    m11: float
+    m12: float
+    m22: float
+    Cbar: tuple
+    Gbar: tuple
+    Qbar: tuple
+    p_grav: float
+    p_roll: float
+    p_drag: float
+    drag_force: list
+
+    @property
+    def Mbar(self) -> np.ndarray:
+        return np.array(((self.m11, self.m12), (self.m12, self.m22)))
 
 
-def reduced_mass_matrix(K: np.ndarray, Mw: np.ndarray, Mv: np.ndarray) -> np.ndarray:
-    """Mbar (2, 2) [kg m2] = sum K_i^T diag(Mw_i, Mv_i) K_i (eq. 4.75)."""
-    return np.einsum("ki,k,kj->ij", K[:, 0, :], Mw, K[:, 0, :]) + \
-        np.einsum("ki,k,kj->ij", K[:, 1, :], Mv, K[:, 1, :])
+def reduced_equations(params, tw, grads) -> ReducedEquations:
+    """Assemble eq. 4.78 in one pass over the segments (Kane's method, see module doc).
+
+    ``params``: :class:`gnt_fmu.model.ModelParameters`; ``tw``:
+    :class:`gnt_fmu.kinematics.ChainTwists`; ``grads``: per segment the height
+    gradients at the CoM, right and left wheel.
+    """
+    m11 = m12 = m22 = 0.0
+    c1 = c2 = g1 = g2 = q1 = q2 = 0.0
+    p_grav = p_roll = p_drag = 0.0
+    drag_force = []
+    g, v_eps_roll, v_eps_drag = params.g, params.v_eps_roll, params.v_eps_drag
+    for i in range(len(tw.w)):
+        w, v = tw.w[i], tw.v[i]
+        k11, k12, k21, k22 = tw.k11[i], tw.k12[i], tw.k21[i], tw.k22[i]
+        mw, mv, m_a, a, b = params.Mw[i], params.Mv[i], params.m_a[i], params.a[i], params.b[i]
+        # inertia: diag(Mw, Mv) c_i + h_i, h_i = (m a w v, -m a w^2)
+        iw = mw * tw.cw[i] + m_a * w * v
+        iv = mv * tw.cv[i] - m_a * w * w
+        grad_com, grad_r, grad_l = grads[i]
+        gw, gv = forces.gravity(params.m[i], params.m_w[i], a, b, g, tw.cos[i], tw.sin[i],
+                                grad_com, grad_r, grad_l)
+        rw, rv, pr = forces.rolling_resistance(params.mu_rr[i], params.half_axle_loads[i], b, w, v,
+                                               grad_r, grad_l, v_eps_roll)
+        dw, dv, pd, fd = forces.aerodynamic_drag(params.drag_coef[i], a, w, v, v_eps_drag)
+        # projection with K_i^T (eq. 4.74-4.77 in O(N) form)
+        m11 += k11 * mw * k11 + k21 * mv * k21
+        m12 += k11 * mw * k12 + k21 * mv * k22
+        m22 += k12 * mw * k12 + k22 * mv * k22
+        c1 += k11 * iw + k21 * iv
+        c2 += k12 * iw + k22 * iv
+        g1 -= k11 * gw + k21 * gv
+        g2 -= k12 * gw + k22 * gv
+        q1 -= k11 * (rw + dw) + k21 * (rv + dv)
+        q2 -= k12 * (rw + dw) + k22 * (rv + dv)
+        p_grav -= gw * w + gv * v
+        p_roll += pr
+        p_drag += pd
+        drag_force.append(fd)
+    return ReducedEquations(m11=m11, m12=m12, m22=m22, Cbar=(c1, c2), Gbar=(g1, g2), Qbar=(q1, q2), p_grav=p_grav,
+                            p_roll=p_roll, p_drag=p_drag, drag_force=drag_force)
 
 
-def project(K: np.ndarray, Q: np.ndarray) -> np.ndarray:
-    """sum_i K_i^T Q_i: local generalized forces (N+1, 2) onto the reduced coordinates."""
-    return np.einsum("kji,kj->i", K, Q)
-
-
-def reduced_bias(K, c, Mw, Mv, h) -> np.ndarray:
-    """Cbar (2,) [N m] = sum K_i^T (diag(Mw, Mv) c_i + h_i) (eq. 4.74)."""
-    return project(K, np.column_stack((Mw * c[:, 0], Mv * c[:, 1])) + h)
-
-
-def kinetic_energy(w, v, Mw, Mv) -> float:
+def kinetic_energy(tw, Mw, Mv) -> float:
     """T = 1/2 sum (Mw w^2 + Mv v^2) [J] (eq. 4.34 on the constraint manifold)."""
-    return 0.5 * float(np.dot(Mw, w * w) + np.dot(Mv, v * v))
+    return 0.5 * sum(mw * w * w + mv * v * v for mw, mv, w, v in zip(Mw, Mv, tw.w, tw.v))
 
 
 def full_mass_matrix(vehicle, psi) -> np.ndarray:

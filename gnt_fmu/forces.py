@@ -1,20 +1,21 @@
-"""Applied forces on the GNT, as local generalized forces per segment.
+"""Applied forces on the GNT, as local generalized forces of one segment.
 
-A force acting on segment i is reported as ``Q_i = (Q_w, Q_v)`` [N m, N]: the
+A force acting on segment i is reported as ``(Q_w, Q_v)`` [N m, N]: the
 components conjugate to the segment twist ``u_i = (w_i, v_i)``, so its power is
 ``Q_w w_i + Q_v v_i``. A horizontal force F at ``P_i + s t_i + d n_i`` gives
-``Q_i = (F . (s n_i - d t_i), F . t_i)``. The model projects these onto the two
-reduced velocities with ``K_i^T`` (Kane's generalized active forces, the O(N)
-form of ``S^T Q`` in eq. 4.76).
+``(F . (s n_i - d t_i), F . t_i)``. :mod:`gnt_fmu.dynamics` projects these onto
+the two reduced velocities with ``K_i^T`` (Kane's generalized active forces,
+the O(N) form of ``S^T Q`` in eq. 4.76).
 
-Signs: every ``P_*`` loss returned here is the power dissipated (>= 0);
-``P_grav`` is the power spent against gravity (= dPE/dt, > 0 uphill).
+The functions work on one segment's scalars (the model loops over segments
+once per right-hand side). Signs: every loss power returned here is the power
+dissipated (>= 0).
 """
 from __future__ import annotations
 
-import numpy as np
+import math
 
-from .terrain import cos_slope
+import numpy as np
 
 
 def static_axle_loads(vehicle, g: float | None = None) -> np.ndarray:
@@ -42,73 +43,56 @@ def static_axle_loads(vehicle, g: float | None = None) -> np.ndarray:
     return loads
 
 
-def _local_components(fx, fy, cos_psi, sin_psi):
-    """Components of a horizontal force along t_i and n_i."""
-    return fx * cos_psi + fy * sin_psi, -fx * sin_psi + fy * cos_psi
+def gravity(m, m_w, a, b, g, cos, sin, grad_com, grad_right, grad_left):
+    """Gravity on the body CoM and both wheel centres (eq. 4.44, notes point 5).
 
-
-def gravity_forces(params, cos_psi, sin_psi, grad_com, grad_right, grad_left):
-    """Gravity on body CoMs and on both wheels (eq. 4.44, notes point 5).
-
-    ``grad_*`` are ``(dh/dx, dh/dy)`` arrays at the CoMs and wheel centres.
-    Returns ``Q`` of shape (N+1, 2).
+    ``grad_*`` are ``(dh/dx, dh/dy)`` at the points; the force on mass m is
+    ``-m g grad h``. Returns ``(Q_w, Q_v)``.
     """
-    g = params.g
-    f_t, f_n = _local_components(-params.m * g * grad_com[0], -params.m * g * grad_com[1], cos_psi, sin_psi)
-    fr_t, _ = _local_components(-params.m_w * g * grad_right[0], -params.m_w * g * grad_right[1], cos_psi, sin_psi)
-    fl_t, _ = _local_components(-params.m_w * g * grad_left[0], -params.m_w * g * grad_left[1], cos_psi, sin_psi)
-    q_w = params.a * f_n + params.b * (fr_t - fl_t)
-    q_v = f_t + fr_t + fl_t
-    return np.column_stack((q_w, q_v))
+    fx, fy = -m * g * grad_com[0], -m * g * grad_com[1]
+    f_t, f_n = fx * cos + fy * sin, -fx * sin + fy * cos
+    fr_t = -m_w * g * (grad_right[0] * cos + grad_right[1] * sin)
+    fl_t = -m_w * g * (grad_left[0] * cos + grad_left[1] * sin)
+    return a * f_n + b * (fr_t - fl_t), f_t + fr_t + fl_t
 
 
-def wheel_normal_loads(params, grad_right, grad_left):
-    """Normal load of each wheel [N]: half the static axle load times cos(slope)."""
-    half = 0.5 * params.axle_loads
-    return half * cos_slope(*grad_right), half * cos_slope(*grad_left)
+def cos_slope(grad) -> float:
+    """cos of the terrain inclination, 1/sqrt(1 + |grad h|^2)."""
+    return 1.0 / math.sqrt(1.0 + grad[0] * grad[0] + grad[1] * grad[1])
 
 
-def rolling_resistance(params, w, v, normal_right, normal_left):
-    """Rolling resistance at every wheel: ``F = -mu_rr N tanh(v_wheel / v_eps)``.
+def rolling_resistance(mu_rr, half_load, b, w, v, grad_right, grad_left, v_eps):
+    """Rolling resistance at both wheels: ``F = -mu_rr N tanh(v_wheel / v_eps)``.
 
-    The tanh is a smooth sign through zero speed (``model.v_eps_roll``).
-    Returns ``(Q, P_roll)`` with ``P_roll >= 0`` the dissipated power [W].
+    ``N`` is half the static axle load times cos(slope) at the wheel; the tanh is
+    a smooth sign through zero speed (``model.v_eps_roll``).
+    Returns ``(Q_w, Q_v, P_roll)`` with ``P_roll >= 0`` [W].
     """
-    v_right = v + params.b * w
-    v_left = v - params.b * w
-    f_right = -params.mu_rr * normal_right * np.tanh(v_right / params.v_eps_roll)
-    f_left = -params.mu_rr * normal_left * np.tanh(v_left / params.v_eps_roll)
-    q = np.column_stack((params.b * (f_right - f_left), f_right + f_left))
-    power = -float(np.dot(f_right, v_right) + np.dot(f_left, v_left))
-    return q, power
+    v_right, v_left = v + b * w, v - b * w
+    f_right = -mu_rr * half_load * cos_slope(grad_right) * math.tanh(v_right / v_eps)
+    f_left = -mu_rr * half_load * cos_slope(grad_left) * math.tanh(v_left / v_eps)
+    return b * (f_right - f_left), f_right + f_left, -(f_right * v_right + f_left * v_left)
 
 
-def aerodynamic_drag(params, w, v):
-    """Drag on each body CoM, eq. 4.59-4.62: ``F = -1/2 rho Cd A |V| V``.
+def aerodynamic_drag(drag_coef, a, w, v, v_eps):
+    """Drag on the body CoM, eq. 4.59-4.62: ``F = -1/2 rho Cd A |V| V``.
 
-    The CoM velocity is ``v_i t_i + a_i w_i n_i``; ``|V| = sqrt(V.V + eps^2)``
-    with ``eps = model.v_eps_drag`` (eq. 4.62). Returns ``(Q, P_drag, F_drag)``:
-    ``P_drag >= 0`` [W] and the drag force magnitude per body [N].
+    The CoM velocity is ``v t_i + a w n_i``; ``|V| = sqrt(V.V + eps^2)`` (eq.
+    4.62, ``eps = model.v_eps_drag``); ``drag_coef = 1/2 rho Cd A`` [kg/m].
+    Returns ``(Q_w, Q_v, P_drag, |F|)``.
     """
-    vn = params.a * w
-    speed = np.sqrt(v * v + vn * vn + params.v_eps_drag ** 2)
-    coef = params.drag_coef * speed          # 1/2 rho Cd A |V|
-    f_t = -coef * v
-    f_n = -coef * vn
-    q = np.column_stack((params.a * f_n, f_t))
-    power = -float(np.dot(f_t, v) + np.dot(f_n, vn))
-    force = coef * np.sqrt(v * v + vn * vn)
-    return q, power, force
+    vn = a * w
+    speed_sq = v * v + vn * vn
+    coef = drag_coef * math.sqrt(speed_sq + v_eps * v_eps)
+    return -a * coef * vn, -coef * v, coef * speed_sq, coef * math.sqrt(speed_sq)
 
 
-def brake_torques(tau_brake, omega, omega_eps):
-    """Friction-brake torque on each tractor wheel [N m] and its dissipation [W].
+def brake_torque(tau_brake, omega, omega_eps):
+    """Friction-brake torque on one tractor wheel [N m] and its dissipation [W].
 
-    ``tau = -|tau_brake| tanh(omega / omega_eps)``: it always opposes the spin,
+    ``tau = -|tau_brake| tanh(omega / omega_eps)``: it always opposes the spin and
     vanishes at standstill, so it can never drive a wheel backwards through zero
     (a smooth Coulomb law; ``model.omega_eps_brake`` sets the width).
     """
-    tau_brake = np.abs(np.asarray(tau_brake, dtype=float))
-    omega = np.asarray(omega, dtype=float)
-    torque = -tau_brake * np.tanh(omega / omega_eps)
-    return torque, -float(np.dot(torque, omega))
+    torque = -abs(tau_brake) * math.tanh(omega / omega_eps)
+    return torque, -torque * omega

@@ -52,12 +52,28 @@ class ChainGeometry:
 
 @dataclass
 class ChainTwists:
-    """Result of the velocity recursion; arrays of shape (N+1,), (N+1, 2, 2), (N+1, 2)."""
+    """Result of the velocity recursion, one entry per segment (Python lists, for speed).
 
-    w: np.ndarray       # yaw rates w_i [rad/s]
-    v: np.ndarray       # forward speeds v_i of P_i [m/s]
-    K: np.ndarray       # u_i = K_i nu, rows (w, v) [per rad/s -> rad/s, m/s]
-    c: np.ndarray       # c_i = Kdot_i nu, rows (w, v) [rad/s2, m/s2]
+    ``w``, ``v``: yaw rate [rad/s] and forward speed [m/s] of each segment;
+    ``k11, k12, k21, k22``: entries of ``K_i`` with ``u_i = K_i nu`` (rows w, v);
+    ``cw``, ``cv``: ``c_i = Kdot_i nu`` [rad/s2, m/s2]; ``cos``, ``sin`` of the headings.
+    """
+
+    w: list
+    v: list
+    k11: list
+    k12: list
+    k21: list
+    k22: list
+    cw: list
+    cv: list
+    cos: list
+    sin: list
+
+    @property
+    def K(self) -> np.ndarray:
+        """K_i stacked, shape (N+1, 2, 2)."""
+        return np.array([self.k11, self.k12, self.k21, self.k22]).T.reshape(-1, 2, 2)
 
 
 def joint_angles(psi: np.ndarray) -> np.ndarray:
@@ -66,39 +82,25 @@ def joint_angles(psi: np.ndarray) -> np.ndarray:
     return psi[:-1] - psi[1:]
 
 
-def tractor_twist_matrix(r0: float, b0: float) -> np.ndarray:
-    """K_0: (w_0, v_0) from (omega_r0, omega_l0) (eq. 4.7-4.8 solved for w, v)."""
-    return np.array([[r0 / (2.0 * b0), -r0 / (2.0 * b0)], [0.5 * r0, 0.5 * r0]])
-
-
-def trailer_jacobian(beta: float, L: float, Lh: float) -> np.ndarray:
-    """J_i(beta_i) of the classical GNT kinematics u_i = J_i u_{i-1}."""
-    cb, sb = math.cos(beta), math.sin(beta)
-    return np.array([[-(Lh / L) * cb, sb / L], [Lh * sb, cb]])
-
-
 def chain_twists(geometry: ChainGeometry, psi, nu) -> ChainTwists:
     """Velocity recursion along the chain: u_i, K_i and c_i for every segment.
 
     Cost O(N). ``psi`` are the N+1 headings [rad], ``nu = (omega_r0, omega_l0)``
-    [rad/s].
+    [rad/s]. With ``J_i`` of the module docstring,
+    ``u_i = J_i u_{i-1}``, ``K_i = J_i K_{i-1}`` and
+    ``c_i = J_i c_{i-1} + beta_dot_i (dJ_i/dbeta) u_{i-1}``, ``c_0 = 0``.
     """
-    n = geometry.n_segments
+    psi = [float(p) for p in psi]
+    nu_r, nu_l = float(nu[0]), float(nu[1])
     r0, b0 = geometry.r[0], geometry.b[0]
     k = r0 / (2.0 * b0)
-    # K_{i-1} entries as scalars: rows (w, v), columns (omega_r, omega_l)
-    kw1, kw2, kv1, kv2 = k, -k, 0.5 * r0, 0.5 * r0
-    w_prev = kw1 * nu[0] + kw2 * nu[1]
-    v_prev = kv1 * nu[0] + kv2 * nu[1]
+    kw1, kw2, kv1, kv2 = k, -k, 0.5 * r0, 0.5 * r0          # K_0 (eq. 4.7-4.8 solved)
+    w_prev = kw1 * nu_r + kw2 * nu_l
+    v_prev = kv1 * nu_r + kv2 * nu_l
     cw_prev = cv_prev = 0.0
-    w = np.empty(n)
-    v = np.empty(n)
-    K = np.empty((n, 2, 2))
-    c = np.empty((n, 2))
-    w[0], v[0] = w_prev, v_prev
-    K[0] = ((kw1, kw2), (kv1, kv2))
-    c[0] = (0.0, 0.0)
-    for i in range(1, n):
+    out = ChainTwists([w_prev], [v_prev], [kw1], [kw2], [kv1], [kv2], [0.0], [0.0],
+                      [math.cos(psi[0])], [math.sin(psi[0])])
+    for i in range(1, len(psi)):
         L, Lh = geometry.L[i], geometry.Lh[i]
         beta = psi[i - 1] - psi[i]
         cb, sb = math.cos(beta), math.sin(beta)
@@ -106,45 +108,65 @@ def chain_twists(geometry: ChainGeometry, psi, nu) -> ChainTwists:
         wi = j11 * w_prev + j12 * v_prev
         vi = j21 * w_prev + j22 * v_prev
         beta_dot = w_prev - wi
-        # dJ/dbeta, for c_i = J_i c_{i-1} + beta_dot dJ/dbeta u_{i-1}
-        d11, d12, d21, d22 = (Lh / L) * sb, cb / L, Lh * cb, -sb
+        d11, d12, d21, d22 = (Lh / L) * sb, cb / L, Lh * cb, -sb      # dJ/dbeta
         cw = j11 * cw_prev + j12 * cv_prev + beta_dot * (d11 * w_prev + d12 * v_prev)
         cv = j21 * cw_prev + j22 * cv_prev + beta_dot * (d21 * w_prev + d22 * v_prev)
         kw1, kw2, kv1, kv2 = (j11 * kw1 + j12 * kv1, j11 * kw2 + j12 * kv2,
                               j21 * kw1 + j22 * kv1, j21 * kw2 + j22 * kv2)
-        w[i], v[i] = wi, vi
-        K[i] = ((kw1, kw2), (kv1, kv2))
-        c[i] = (cw, cv)
+        out.w.append(wi)
+        out.v.append(vi)
+        out.k11.append(kw1)
+        out.k12.append(kw2)
+        out.k21.append(kv1)
+        out.k22.append(kv2)
+        out.cw.append(cw)
+        out.cv.append(cv)
+        out.cos.append(math.cos(psi[i]))
+        out.sin.append(math.sin(psi[i]))
         w_prev, v_prev, cw_prev, cv_prev = wi, vi, cw, cv
-    return ChainTwists(w=w, v=v, K=K, c=c)
+    return out
 
 
-def axle_positions(geometry: ChainGeometry, x: float, y: float, psi) -> np.ndarray:
-    """Axle midpoints P_i, shape (N+1, 2) [m] (eq. 2.25)."""
-    psi = np.asarray(psi, dtype=float)
-    t = np.column_stack((np.cos(psi), np.sin(psi)))
-    L = np.asarray(geometry.L)
-    Lh = np.asarray(geometry.Lh)
-    steps = np.zeros_like(t)
-    steps[1:] = Lh[1:, None] * t[:-1] + L[1:, None] * t[1:]
-    return np.array([x, y]) - np.cumsum(steps, axis=0)
+@dataclass
+class ChainPoints:
+    """Axle midpoints, centres of mass and wheel centres [m], as coordinate lists."""
+
+    axle_x: list
+    axle_y: list
+    com_x: list
+    com_y: list
+    right_x: list
+    right_y: list
+    left_x: list
+    left_y: list
 
 
-def hitch_positions(geometry: ChainGeometry, axles: np.ndarray, psi) -> np.ndarray:
+def chain_points(geometry: ChainGeometry, x: float, y: float, cos: list, sin: list) -> ChainPoints:
+    """Points of every segment from the tractor axle (x, y) and the headings' cos/sin (eq. 2.25)."""
+    pts = ChainPoints([], [], [], [], [], [], [], [])
+    px, py = float(x), float(y)
+    for i in range(len(cos)):
+        c, s = cos[i], sin[i]
+        if i:
+            Lh, L = geometry.Lh[i], geometry.L[i]
+            px += -Lh * cos[i - 1] - L * c
+            py += -Lh * sin[i - 1] - L * s
+        a, b = geometry.a[i], geometry.b[i]
+        pts.axle_x.append(px)
+        pts.axle_y.append(py)
+        pts.com_x.append(px + a * c)
+        pts.com_y.append(py + a * s)
+        pts.right_x.append(px + b * s)        # P - b n, n = (-sin, cos)
+        pts.right_y.append(py - b * c)
+        pts.left_x.append(px - b * s)
+        pts.left_y.append(py + b * c)
+    return pts
+
+
+def hitch_points(geometry: ChainGeometry, points: ChainPoints, cos: list, sin: list) -> np.ndarray:
     """Hitch points of trailers 1..N, shape (N, 2) [m]: P_{i-1} - Lh_i t_{i-1}."""
-    psi = np.asarray(psi, dtype=float)
-    Lh = np.asarray(geometry.Lh)[1:, None]
-    return axles[:-1] - Lh * np.column_stack((np.cos(psi[:-1]), np.sin(psi[:-1])))
-
-
-def body_points(geometry: ChainGeometry, axles: np.ndarray, psi):
-    """Centres of mass, right and left wheel centres, each (N+1, 2) [m]."""
-    psi = np.asarray(psi, dtype=float)
-    t = np.column_stack((np.cos(psi), np.sin(psi)))
-    n = np.column_stack((-t[:, 1], t[:, 0]))
-    a = np.asarray(geometry.a)[:, None]
-    b = np.asarray(geometry.b)[:, None]
-    return axles + a * t, axles - b * n, axles + b * n
+    return np.array([(points.axle_x[i - 1] - geometry.Lh[i] * cos[i - 1],
+                      points.axle_y[i - 1] - geometry.Lh[i] * sin[i - 1]) for i in range(1, len(cos))])
 
 
 # ---------------------------------------------------------------------------

@@ -24,6 +24,7 @@ about FMI: the FMU wrapper only calls :meth:`GNTModel.rhs` and
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,18 +38,22 @@ ENERGY_NAMES = ("E_mech", "E_regen", "E_drag", "E_roll", "E_brake", "E_grav")
 
 @dataclass
 class ModelParameters:
-    """Per-segment parameter arrays (length N+1) in SI units, derived once from a Vehicle."""
+    """Per-segment parameters (lists of floats, length N+1, SI units) derived from a Vehicle.
 
-    a: np.ndarray
-    b: np.ndarray
-    m: np.ndarray
-    m_w: np.ndarray
-    mu_rr: np.ndarray
-    axle_loads: np.ndarray   # static axle load on flat ground [N]
-    drag_coef: np.ndarray    # 1/2 rho Cd A [kg/m]
-    Mw: np.ndarray           # segment yaw inertia in its twist [kg m2]
-    Mv: np.ndarray           # segment forward inertia [kg]
-    m_a: np.ndarray          # m a [kg m]
+    Lists rather than arrays: the right-hand side loops over segments with
+    scalar arithmetic, which is faster on Python floats than on numpy scalars.
+    """
+
+    a: list
+    b: list
+    m: list
+    m_w: list
+    mu_rr: list
+    half_axle_loads: list    # half the static axle load on flat ground [N]
+    drag_coef: list          # 1/2 rho Cd A [kg/m]
+    Mw: list                 # segment yaw inertia in its twist [kg m2]
+    Mv: list                 # segment forward inertia [kg]
+    m_a: list                # m a [kg m]
     g: float
     v_eps_roll: float
     v_eps_drag: float
@@ -59,35 +64,45 @@ class ModelParameters:
         col = vehicle.column
         Mw, Mv = dynamics.segment_inertias(vehicle)
         opts = vehicle.options
-        return cls(a=col("a"), b=col("b"), m=col("m"), m_w=col("m_w"),
-                   mu_rr=np.asarray(vehicle.terrain.mu_rr, dtype=float),
-                   axle_loads=forces.static_axle_loads(vehicle),
-                   drag_coef=0.5 * vehicle.environment.rho_air * col("Cd") * col("A"),
-                   Mw=Mw, Mv=Mv, m_a=col("m") * col("a"), g=vehicle.environment.g,
-                   v_eps_roll=opts.v_eps_roll, v_eps_drag=opts.v_eps_drag,
+        as_list = lambda arr: [float(v) for v in arr]   # noqa: E731
+        return cls(a=as_list(col("a")), b=as_list(col("b")), m=as_list(col("m")), m_w=as_list(col("m_w")),
+                   mu_rr=as_list(vehicle.terrain.mu_rr),
+                   half_axle_loads=as_list(0.5 * forces.static_axle_loads(vehicle)),
+                   drag_coef=as_list(0.5 * vehicle.environment.rho_air * col("Cd") * col("A")),
+                   Mw=as_list(Mw), Mv=as_list(Mv), m_a=as_list(col("m") * col("a")),
+                   g=float(vehicle.environment.g), v_eps_roll=opts.v_eps_roll, v_eps_drag=opts.v_eps_drag,
                    omega_eps_brake=opts.omega_eps_brake)
 
 
 @dataclass
 class Evaluation:
-    """Everything computed at one (x, u): kinematics, forces, powers, accelerations."""
+    """Everything computed at one (x, u): kinematics, points, reduced equations, powers."""
 
-    psi: np.ndarray
+    psi: list                  # headings [rad]
     twists: kinematics.ChainTwists
-    axles: np.ndarray
-    com: np.ndarray
-    wheel_right: np.ndarray
-    wheel_left: np.ndarray
-    nu: np.ndarray
-    nu_dot: np.ndarray
-    tau_drive: np.ndarray
-    tau_brake: np.ndarray      # signed brake torque on the wheels [N m]
-    Mbar: np.ndarray
-    Cbar: np.ndarray
-    Gbar: np.ndarray           # generalized gravity force on the left-hand side (eq. 4.81)
-    Qbar: np.ndarray           # drag + rolling resistance on the left-hand side
-    drag_force: np.ndarray     # per body [N]
+    points: kinematics.ChainPoints
+    nu: tuple                  # (omega_r0, omega_l0) [rad/s]
+    nu_dot: tuple              # [rad/s2]
+    tau_drive: tuple           # [N m]
+    tau_brake: tuple           # signed brake torque on the wheels [N m]
+    equations: dynamics.ReducedEquations
     powers: dict
+
+    @property
+    def Mbar(self) -> np.ndarray:
+        return self.equations.Mbar
+
+    @property
+    def Cbar(self) -> np.ndarray:
+        return np.array(self.equations.Cbar)
+
+    @property
+    def Gbar(self) -> np.ndarray:
+        return np.array(self.equations.Gbar)
+
+    @property
+    def Qbar(self) -> np.ndarray:
+        return np.array(self.equations.Qbar)
 
 
 class GNTModel:
@@ -101,21 +116,19 @@ class GNTModel:
 
     def __init__(self, vehicle):
         self.vehicle = vehicle
-        self.n_segments = len(vehicle.segments)
+        self.n_segments = n = len(vehicle.segments)
         self.geometry = kinematics.ChainGeometry.from_vehicle(vehicle)
         self.params = ModelParameters.from_vehicle(vehicle)
         self.height = HeightField.from_spec(vehicle.terrain)
-        n = self.n_segments
         self.i_psi = slice(2, 2 + n)
         self.i_phi = slice(2 + n, 2 + 3 * n)
         self.i_nu = slice(2 + 3 * n, 4 + 3 * n)
         self.i_energy = slice(4 + 3 * n, 4 + 3 * n + len(ENERGY_NAMES))
         self.n_states = 4 + 3 * n + len(ENERGY_NAMES)
         # wheel spin rows of eq. 4.32: segment N first, right before left
-        order = np.arange(n)[::-1]
-        self._phi_segment = np.repeat(order, 2)
-        self._phi_right = np.tile([True, False], n)
-        self._wheel_radius = np.asarray(self.geometry.r, dtype=float)
+        self._phi_segment = np.repeat(np.arange(n)[::-1], 2)
+        self._phi_sign_b = np.tile([1.0, -1.0], n) * np.asarray(self.geometry.b)[self._phi_segment]
+        self._phi_inv_r = 1.0 / np.asarray(self.geometry.r)[self._phi_segment]
 
     # ------------------------------------------------------------------ state
     def initial_state(self, initial=None) -> np.ndarray:
@@ -134,69 +147,60 @@ class GNTModel:
     def evaluate(self, x, u) -> Evaluation:
         """All model quantities at state ``x`` and input ``u`` (see module doc)."""
         p = self.params
-        psi = x[self.i_psi]
-        nu = x[self.i_nu]
-        extra_slope = (u[4], u[5])
-        tw = kinematics.chain_twists(self.geometry, psi, nu)
-        cos_psi, sin_psi = np.cos(psi), np.sin(psi)
-        axles = kinematics.axle_positions(self.geometry, x[0], x[1], psi)
-        com, right, left = kinematics.body_points(self.geometry, axles, psi)
-        grad_com = self.height.gradient(com[:, 0], com[:, 1], extra_slope)
-        grad_r = self.height.gradient(right[:, 0], right[:, 1], extra_slope)
-        grad_l = self.height.gradient(left[:, 0], left[:, 1], extra_slope)
-
-        q_grav = forces.gravity_forces(p, cos_psi, sin_psi, grad_com, grad_r, grad_l)
-        normal_r, normal_l = forces.wheel_normal_loads(p, grad_r, grad_l)
-        q_roll, p_roll = forces.rolling_resistance(p, tw.w, tw.v, normal_r, normal_l)
-        q_drag, p_drag, drag_force = forces.aerodynamic_drag(p, tw.w, tw.v)
-        tau_drive = np.array((u[0], u[1]), dtype=float)
-        tau_brake, p_brake = forces.brake_torques((u[2], u[3]), nu, p.omega_eps_brake)
-
-        Mbar = dynamics.reduced_mass_matrix(tw.K, p.Mw, p.Mv)
-        Cbar = dynamics.reduced_bias(tw.K, tw.c, p.Mw, p.Mv, dynamics.gyroscopic_terms(p.m_a, tw.w, tw.v))
-        Gbar = -dynamics.project(tw.K, q_grav)
-        Qbar = -dynamics.project(tw.K, q_roll + q_drag)
-        # eq. 4.83 with the sign of the notes (point 4), plus the brake torques
-        nu_dot = np.linalg.solve(Mbar, tau_drive + tau_brake - Cbar - Gbar - Qbar)
-        powers = power.instantaneous_powers(
-            tau_drive=tau_drive, nu=nu, p_drag=p_drag, p_roll=p_roll, p_brake=p_brake,
-            p_grav=float(Gbar @ nu))
-        return Evaluation(psi=psi, twists=tw, axles=axles, com=com, wheel_right=right, wheel_left=left,
-                          nu=nu, nu_dot=nu_dot, tau_drive=tau_drive, tau_brake=tau_brake, Mbar=Mbar,
-                          Cbar=Cbar, Gbar=Gbar, Qbar=Qbar, drag_force=drag_force, powers=powers)
+        xs = x.tolist() if isinstance(x, np.ndarray) else [float(v) for v in x]
+        tau_r, tau_l, brake_r_cmd, brake_l_cmd, slope_x, slope_y = (
+            u.tolist() if isinstance(u, np.ndarray) else [float(v) for v in u])
+        psi = xs[self.i_psi]
+        nu_r, nu_l = xs[self.i_nu]
+        tw = kinematics.chain_twists(self.geometry, psi, (nu_r, nu_l))
+        pts = kinematics.chain_points(self.geometry, xs[0], xs[1], tw.cos, tw.sin)
+        grads = self.height.segment_gradients(pts, (slope_x, slope_y))
+        eq = dynamics.reduced_equations(p, tw, grads)
+        brake_r, p_brake_r = forces.brake_torque(brake_r_cmd, nu_r, p.omega_eps_brake)
+        brake_l, p_brake_l = forces.brake_torque(brake_l_cmd, nu_l, p.omega_eps_brake)
+        # eq. 4.83 with the sign of the notes (point 4); Bbar = I, plus the brakes
+        (c1, c2), (g1, g2), (q1, q2) = eq.Cbar, eq.Gbar, eq.Qbar
+        f1 = tau_r + brake_r - c1 - g1 - q1
+        f2 = tau_l + brake_l - c2 - g2 - q2
+        m11, m12, m22 = eq.m11, eq.m12, eq.m22
+        det = m11 * m22 - m12 * m12
+        nu_dot = ((m22 * f1 - m12 * f2) / det, (m11 * f2 - m12 * f1) / det)
+        powers = power.instantaneous_powers(tau_r, tau_l, nu_r, nu_l, p_drag=eq.p_drag, p_roll=eq.p_roll,
+                                            p_brake=p_brake_r + p_brake_l, p_grav=eq.p_grav)
+        return Evaluation(psi=psi, twists=tw, points=pts, nu=(nu_r, nu_l), nu_dot=nu_dot,
+                          tau_drive=(tau_r, tau_l), tau_brake=(brake_r, brake_l), equations=eq, powers=powers)
 
     def rhs(self, t, x, u) -> np.ndarray:
-        """d x / d t at time ``t`` [s] (unused: the model is autonomous given u)."""
+        """d x / d t at time ``t`` [s] (the model is autonomous given u)."""
         ev = self.evaluate(x, u)
-        tw, p = ev.twists, self.params
-        xdot = np.empty_like(x)
-        xdot[0] = tw.v[0] * np.cos(ev.psi[0])          # eq. 4.82: qdot = S(q) nu
-        xdot[1] = tw.v[0] * np.sin(ev.psi[0])
+        tw = ev.twists
+        xdot = np.empty(self.n_states)
+        xdot[0] = tw.v[0] * tw.cos[0]              # eq. 4.82: qdot = S(q) nu
+        xdot[1] = tw.v[0] * tw.sin[0]
         xdot[self.i_psi] = tw.w
         seg = self._phi_segment
-        sign = np.where(self._phi_right, 1.0, -1.0)
-        xdot[self.i_phi] = (tw.v[seg] + sign * p.b[seg] * tw.w[seg]) / self._wheel_radius[seg]
+        w, v = np.asarray(tw.w), np.asarray(tw.v)
+        xdot[self.i_phi] = (v[seg] + self._phi_sign_b * w[seg]) * self._phi_inv_r
         xdot[self.i_nu] = ev.nu_dot
         pw = ev.powers
-        xdot[self.i_energy] = (pw["P_mech"], pw["P_regen"], pw["P_drag"], pw["P_roll"],
-                               pw["P_brake"], pw["P_grav"])
+        xdot[self.i_energy] = (pw["P_mech"], pw["P_regen"], pw["P_drag"], pw["P_roll"], pw["P_brake"],
+                               pw["P_grav"])
         return xdot
 
     # --------------------------------------------------------------- energies
     def kinetic_energy(self, x) -> float:
         tw = kinematics.chain_twists(self.geometry, x[self.i_psi], x[self.i_nu])
-        return dynamics.kinetic_energy(tw.w, tw.v, self.params.Mw, self.params.Mv)
+        return dynamics.kinetic_energy(tw, self.params.Mw, self.params.Mv)
 
     def potential_energy(self, x, extra_slope=(0.0, 0.0)) -> float:
         """PE = sum m g h over bodies and wheels [J], zero at h = 0."""
         psi = x[self.i_psi]
-        axles = kinematics.axle_positions(self.geometry, x[0], x[1], psi)
-        com, right, left = kinematics.body_points(self.geometry, axles, psi)
+        pts = kinematics.chain_points(self.geometry, x[0], x[1], np.cos(psi).tolist(), np.sin(psi).tolist())
         p = self.params
         h = self.height.height
-        return p.g * float(np.dot(p.m, h(com[:, 0], com[:, 1], extra_slope))
-                           + np.dot(p.m_w, h(right[:, 0], right[:, 1], extra_slope))
-                           + np.dot(p.m_w, h(left[:, 0], left[:, 1], extra_slope)))
+        return p.g * float(np.dot(p.m, h(pts.com_x, pts.com_y, extra_slope))
+                           + np.dot(p.m_w, h(pts.right_x, pts.right_y, extra_slope))
+                           + np.dot(p.m_w, h(pts.left_x, pts.left_y, extra_slope)))
 
     # ---------------------------------------------------------------- outputs
     def output_names(self) -> list[str]:
@@ -213,18 +217,17 @@ class GNTModel:
     def outputs(self, x, u) -> dict[str, float]:
         """Output values at (x, u), keyed by :meth:`output_names`."""
         ev = self.evaluate(x, u)
-        n = self.n_segments
         out = {}
-        for i in range(n):
-            out[f"x{i}"], out[f"y{i}"] = float(ev.axles[i, 0]), float(ev.axles[i, 1])
-            out[f"psi{i}"] = float(ev.psi[i])
-        for i, beta in enumerate(kinematics.joint_angles(ev.psi), start=1):
-            out[f"beta{i}"] = float(beta)
-        out["omega_r0"], out["omega_l0"] = float(ev.nu[0]), float(ev.nu[1])
-        out["v0"], out["w0"] = float(ev.twists.v[0]), float(ev.twists.w[0])
+        for i in range(self.n_segments):
+            out[f"x{i}"], out[f"y{i}"] = ev.points.axle_x[i], ev.points.axle_y[i]
+            out[f"psi{i}"] = ev.psi[i]
+        for i in range(1, self.n_segments):
+            out[f"beta{i}"] = ev.psi[i - 1] - ev.psi[i]
+        out["omega_r0"], out["omega_l0"] = ev.nu
+        out["v0"], out["w0"] = ev.twists.v[0], ev.twists.w[0]
         out.update(ev.powers)
         out["eta"] = power.instantaneous_efficiency(ev.powers)
         out.update(zip(ENERGY_NAMES, (float(e) for e in x[self.i_energy])))
-        out["KE"] = dynamics.kinetic_energy(ev.twists.w, ev.twists.v, self.params.Mw, self.params.Mv)
+        out["KE"] = dynamics.kinetic_energy(ev.twists, self.params.Mw, self.params.Mv)
         out["PE"] = self.potential_energy(x, (u[4], u[5]))
         return {name: out[name] for name in self.output_names()}

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
-from .kinematics import ChainGeometry, axle_positions, body_points, hitch_positions  # noqa: E402
+from .kinematics import ChainGeometry, chain_points, hitch_points  # noqa: E402
 
 COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
@@ -30,9 +30,13 @@ def draw_vehicle(ax, vehicle, x: float, y: float, psi, alpha: float = 1.0, label
     """Draw the whole chain at pose (x, y, psi): chassis, wheels, drawbars, hitches, CoMs."""
     geometry = ChainGeometry.from_vehicle(vehicle)
     psi = np.asarray(psi, float)
-    axles = axle_positions(geometry, x, y, psi)
-    com, right, left = body_points(geometry, axles, psi)
-    hitches = hitch_positions(geometry, axles, psi)
+    cos, sin = np.cos(psi).tolist(), np.sin(psi).tolist()
+    pts = chain_points(geometry, x, y, cos, sin)
+    axles = np.column_stack((pts.axle_x, pts.axle_y))
+    com = np.column_stack((pts.com_x, pts.com_y))
+    right = np.column_stack((pts.right_x, pts.right_y))
+    left = np.column_stack((pts.left_x, pts.left_y))
+    hitches = hitch_points(geometry, pts, cos, sin)
     for i, seg in enumerate(vehicle.segments):
         color = COLORS[i % len(COLORS)]
         ax.add_patch(Polygon(_segment_outline(axles[i], psi[i], seg), closed=True, fill=False,

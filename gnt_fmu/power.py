@@ -16,24 +16,22 @@ pure regeneration), where the ratio has no meaning.
 """
 from __future__ import annotations
 
-import numpy as np
-
 POWER_NAMES = ("P_r0", "P_l0", "P_mech", "P_input", "P_regen", "P_drag", "P_roll", "P_grav",
                "P_brake", "P_useful")
 EFFICIENCY_MIN_INPUT_POWER = 1e-6   # W
 
 
-def instantaneous_powers(tau_drive, nu, p_drag: float, p_roll: float, p_brake: float,
-                         p_grav: float) -> dict[str, float]:
+def instantaneous_powers(tau_r0, tau_l0, omega_r0, omega_l0, p_drag: float, p_roll: float,
+                         p_brake: float, p_grav: float) -> dict[str, float]:
     """All powers of chapter 5 [W] from drive torques, wheel speeds and the losses."""
-    wheel = np.asarray(tau_drive) * np.asarray(nu)             # eq. 5.3
-    p_mech = float(wheel.sum())                                 # eq. 5.5
+    p_r0, p_l0 = float(tau_r0 * omega_r0), float(tau_l0 * omega_l0)     # eq. 5.3
+    p_mech = p_r0 + p_l0                                                # eq. 5.5
     return {
-        "P_r0": float(wheel[0]),
-        "P_l0": float(wheel[1]),
+        "P_r0": p_r0,
+        "P_l0": p_l0,
         "P_mech": p_mech,
-        "P_input": float(np.maximum(wheel, 0.0).sum()),
-        "P_regen": float(-np.minimum(wheel, 0.0).sum()),        # integrand of eq. 5.8
+        "P_input": max(p_r0, 0.0) + max(p_l0, 0.0),
+        "P_regen": -(min(p_r0, 0.0) + min(p_l0, 0.0)),                  # integrand of eq. 5.8
         "P_drag": p_drag,
         "P_roll": p_roll,
         "P_grav": p_grav,

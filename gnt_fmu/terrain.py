@@ -100,10 +100,17 @@ class HeightField:
             hy = hy + self._spline.ev(xs, ys, dy=1)
         return hx, hy
 
-
-def cos_slope(hx, hy):
-    """cos of the terrain inclination, 1/sqrt(1 + |grad h|^2), for normal loads."""
-    return 1.0 / np.sqrt(1.0 + np.asarray(hx) ** 2 + np.asarray(hy) ** 2)
+    def segment_gradients(self, points, extra_slope=(0.0, 0.0)) -> list:
+        """Per segment ``(grad at CoM, grad at right wheel, grad at left wheel)`` for
+        :class:`gnt_fmu.kinematics.ChainPoints`; one vectorised spline call."""
+        n = len(points.com_x)
+        if self._spline is None:
+            grad = (float(self.slope[0] + extra_slope[0]), float(self.slope[1] + extra_slope[1]))
+            return [(grad, grad, grad)] * n
+        hx, hy = self.gradient(points.com_x + points.right_x + points.left_x,
+                               points.com_y + points.right_y + points.left_y, extra_slope)
+        hx, hy = hx.tolist(), hy.tolist()
+        return [((hx[i], hy[i]), (hx[n + i], hy[n + i]), (hx[2 * n + i], hy[2 * n + i])) for i in range(n)]
 
 
 def slope_angle_gradient(angle_deg: float) -> float:

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from gnt_fmu.integration import Tolerances
 from gnt_fmu.simulation import simulate
 
 from conftest import make_vehicle
@@ -24,7 +25,9 @@ def test_brake_stops_the_vehicle_without_reversing():
 def test_brake_holds_on_a_slope_with_small_creep():
     """Regularised Coulomb brake: on tan(5 deg) a 2 N m brake holds the G1T to < 1.5 mm/s creep."""
     vehicle = make_vehicle(1, slope=(math.tan(math.radians(5)), 0.0))
-    res = simulate(vehicle, 0.0, 0.0, t_end=10.0, dt_out=0.1, tau_brake_r=2.0, tau_brake_l=2.0)
+    # holding is stiff (eigenvalue ~ -tau_brake / (omega_eps Mbar)): the documented choice is LSODA
+    res = simulate(vehicle, 0.0, 0.0, t_end=10.0, dt_out=0.1, tau_brake_r=2.0, tau_brake_l=2.0,
+                   tolerances=Tolerances(method="LSODA"))
     assert abs(res["v0"][-1]) < 1.5e-3
     assert res["x0"][-1] < 0          # creeps downhill, never uphill
 
