@@ -74,7 +74,8 @@ def reduced_equations(params, tw, grads) -> ReducedEquations:
 
     ``params``: :class:`gnt_fmu.model.ModelParameters`; ``tw``:
     :class:`gnt_fmu.kinematics.ChainTwists`; ``grads``: per segment the height
-    gradients at the CoM, right and left wheel.
+    gradients at the CoM, right and left wheel and the wheels' cos(slope), see
+    :meth:`gnt_fmu.terrain.HeightField.segment_gradients`.
     """
     m11 = m12 = m22 = 0.0
     c1 = c2 = g1 = g2 = q1 = q2 = 0.0
@@ -88,11 +89,12 @@ def reduced_equations(params, tw, grads) -> ReducedEquations:
         # inertia: diag(Mw, Mv) c_i + h_i, h_i = (m a w v, -m a w^2)
         iw = mw * tw.cw[i] + m_a * w * v
         iv = mv * tw.cv[i] - m_a * w * w
-        grad_com, grad_r, grad_l = grads[i]
+        grad_com, grad_r, grad_l, cos_r, cos_l = grads[i]
+        half_load = params.half_axle_loads[i]
         gw, gv = forces.gravity(params.m[i], params.m_w[i], a, b, g, tw.cos[i], tw.sin[i],
                                 grad_com, grad_r, grad_l)
-        rw, rv, pr = forces.rolling_resistance(params.mu_rr[i], params.half_axle_loads[i], b, w, v,
-                                               grad_r, grad_l, v_eps_roll)
+        rw, rv, pr = forces.rolling_resistance(params.mu_rr[i], half_load * cos_r, half_load * cos_l, b, w, v,
+                                               v_eps_roll)
         dw, dv, pd, fd = forces.aerodynamic_drag(params.drag_coef[i], a, w, v, v_eps_drag)
         # projection with K_i^T (eq. 4.74-4.77 in O(N) form)
         m11 += k11 * mw * k11 + k21 * mv * k21

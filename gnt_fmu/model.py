@@ -125,10 +125,7 @@ class GNTModel:
         self.i_nu = slice(2 + 3 * n, 4 + 3 * n)
         self.i_energy = slice(4 + 3 * n, 4 + 3 * n + len(ENERGY_NAMES))
         self.n_states = 4 + 3 * n + len(ENERGY_NAMES)
-        # wheel spin rows of eq. 4.32: segment N first, right before left
-        self._phi_segment = np.repeat(np.arange(n)[::-1], 2)
-        self._phi_sign_b = np.tile([1.0, -1.0], n) * np.asarray(self.geometry.b)[self._phi_segment]
-        self._phi_inv_r = 1.0 / np.asarray(self.geometry.r)[self._phi_segment]
+        self._inv_r = [1.0 / r for r in self.geometry.r]
 
     # ------------------------------------------------------------------ state
     def initial_state(self, initial=None) -> np.ndarray:
@@ -173,19 +170,15 @@ class GNTModel:
     def rhs(self, t, x, u) -> np.ndarray:
         """d x / d t at time ``t`` [s] (the model is autonomous given u)."""
         ev = self.evaluate(x, u)
-        tw = ev.twists
-        xdot = np.empty(self.n_states)
-        xdot[0] = tw.v[0] * tw.cos[0]              # eq. 4.82: qdot = S(q) nu
-        xdot[1] = tw.v[0] * tw.sin[0]
-        xdot[self.i_psi] = tw.w
-        seg = self._phi_segment
-        w, v = np.asarray(tw.w), np.asarray(tw.v)
-        xdot[self.i_phi] = (v[seg] + self._phi_sign_b * w[seg]) * self._phi_inv_r
-        xdot[self.i_nu] = ev.nu_dot
-        pw = ev.powers
-        xdot[self.i_energy] = (pw["P_mech"], pw["P_regen"], pw["P_drag"], pw["P_roll"], pw["P_brake"],
-                               pw["P_grav"])
-        return xdot
+        tw, pw = ev.twists, ev.powers
+        w, v = tw.w, tw.v
+        # eq. 4.82: qdot = S(q) nu; wheel spins in eq. 4.32 order (segment N first, right, left)
+        spins = []
+        for i in range(self.n_segments - 1, -1, -1):
+            b, inv_r = self.geometry.b[i], self._inv_r[i]
+            spins += ((v[i] + b * w[i]) * inv_r, (v[i] - b * w[i]) * inv_r)
+        return np.array([v[0] * tw.cos[0], v[0] * tw.sin[0], *w, *spins, *ev.nu_dot,
+                         pw["P_mech"], pw["P_regen"], pw["P_drag"], pw["P_roll"], pw["P_brake"], pw["P_grav"]])
 
     # --------------------------------------------------------------- energies
     def kinetic_energy(self, x) -> float:

@@ -140,6 +140,12 @@ class SymbolicGNT:
         Regularisation speed of the drag magnitude [m/s] (eq. 4.62).
     eps_roll : float, optional
         Regularisation speed of the ``tanh`` rolling-resistance sign [m/s].
+    symbolic_parameters : bool, optional
+        Keep every physical parameter a sympy symbol, as the dissertation does
+        (section 6.5.2: "parameters can be varied without re-deriving the
+        model"), and pass the values at call time. Default False: values are
+        inserted as exact rationals before the derivation (smaller, faster
+        expressions).
 
     Attributes
     ----------
@@ -170,6 +176,7 @@ class SymbolicGNT:
         wheel_normal_loads: Sequence[float] | None = None,
         eps_drag: float = 1e-3,
         eps_roll: float = 1e-2,
+        symbolic_parameters: bool = False,
     ) -> None:
         t_start = time.perf_counter()
         segments = list(segments)
@@ -192,6 +199,9 @@ class SymbolicGNT:
         self.wheel_normal_loads = _per_segment(wheel_normal_loads, self.n_seg, "wheel_normal_loads")
         self.eps_drag = float(eps_drag)
         self.eps_roll = float(eps_roll)
+        self.symbolic_parameters = bool(symbolic_parameters)
+        self._param_symbols: list = []
+        self._param_values: list = []
 
         # index bookkeeping, eq. 4.32
         N = self.N
@@ -212,6 +222,15 @@ class SymbolicGNT:
     # ------------------------------------------------------------------
     # symbolic derivation
     # ------------------------------------------------------------------
+    def _value(self, name: str, value: float) -> sp.Expr:
+        """A parameter as an exact rational, or as a symbol bound at call time."""
+        if not self.symbolic_parameters:
+            return _exact(value)
+        symbol = sp.Symbol(name, real=True)
+        self._param_symbols.append(symbol)
+        self._param_values.append(float(value))
+        return symbol
+
     def _derive(self) -> None:
         tic = time.perf_counter()
         nq, n_seg = self.nq, self.n_seg
@@ -219,7 +238,7 @@ class SymbolicGNT:
         qd = sp.Matrix(sp.symbols([nm + "_d" for nm in self.coordinate_names], real=True))
         v = sp.Matrix(sp.symbols("omega_r0 omega_l0", real=True))
         self.q_syms, self.qd_syms, self.v_syms = tuple(q), tuple(qd), tuple(v)
-        P = [{k: _exact(val) for k, val in p.items()} for p in self.params]
+        P = [{k: self._value(f"{k}_{i}", val) for k, val in p.items()} for i, p in enumerate(self.params)]
         psi = [q[j] for j in self.idx_psi]
         t = [sp.Matrix([sp.cos(ps), sp.sin(ps)]) for ps in psi]
         n = [sp.Matrix([-sp.sin(ps), sp.cos(ps)]) for ps in psi]
@@ -319,8 +338,8 @@ class SymbolicGNT:
 
         # external generalized forces (full space)
         tic = time.perf_counter()
-        sx, sy = _exact(self.slope[0]), _exact(self.slope[1])
-        gg = _exact(self.g)
+        sx, sy = self._value("s_x", self.slope[0]), self._value("s_y", self.slope[1])
+        gg = self._value("g", self.g)
 
         def height(p: sp.Matrix) -> sp.Expr:
             return sx * p[0] + sy * p[1]
@@ -330,19 +349,20 @@ class SymbolicGNT:
             V += P[i]["m"] * gg * height(com[i])
             V += P[i]["m_w"] * gg * (height(wr[i]) + height(wl[i]))
         Q = -sp.Matrix([V]).jacobian(q).T  # Q_grav = -dV/dq
-        rho = _exact(self.rho_air)
-        eps_d2 = _exact(self.eps_drag) ** 2
+        rho = self._value("rho_air", self.rho_air)
+        eps_d2 = self._value("eps_drag", self.eps_drag) ** 2
+        eps_roll = self._value("eps_roll", self.eps_roll)
         for i in range(n_seg):
             cda = P[i]["Cd"] * P[i]["A"]
             if cda != 0 and rho != 0:
                 vc = J_com[i] * qd
                 F = -half * rho * cda * sp.sqrt((vc.T * vc)[0] + eps_d2) * vc  # eq. 4.59-4.62
                 Q += J_com[i].T * F
-            mun = _exact(self.mu_rr[i]) * _exact(self.wheel_normal_loads[i])
+            mun = self._value(f"mu_rr_{i}", self.mu_rr[i]) * self._value(f"N_w_{i}", self.wheel_normal_loads[i])
             if mun != 0:
                 for Jw in (J_wr[i], J_wl[i]):
                     vw = (t[i].T * (Jw * qd))[0]
-                    f = -mun * sp.tanh(vw / _exact(self.eps_roll))
+                    f = -mun * sp.tanh(vw / eps_roll)
                     Q += Jw.T * (f * t[i])
         Qbar = S.T * Q.xreplace(qd_sub)
         self.timings["forces"] = time.perf_counter() - tic
@@ -357,8 +377,11 @@ class SymbolicGNT:
         tic = time.perf_counter()
         ql, qdl, vl = list(q), list(qd), list(v)
 
+        params = list(self._param_symbols)
+
         def lam(args, ex):
-            return sp.lambdify(args, ex, modules="numpy", cse=True)
+            # parameters (if symbolic) are the last argument of every function
+            return sp.lambdify([*args, params], ex, modules="numpy", cse=True)
 
         self._f_M = lam([ql], M)
         self._f_C = lam([ql, qdl], C)
@@ -369,7 +392,8 @@ class SymbolicGNT:
         self._f_rhs = lam([ql, vl], (Sv, Mbar, Cbar - Qbar))
         self._f_Q = lam([ql, qdl], Q)
         self._f_V = lam([ql], V)
-        self.Bbar = np.array(Bbar.tolist(), dtype=float)
+        self._pv = list(self._param_values)
+        self.Bbar = np.array(Bbar.subs(dict(zip(params, self._pv))).tolist(), dtype=float)
         self.timings["lambdify"] = time.perf_counter() - tic
 
     def _self_check(self, n_points: int = 3, tol: float = 1e-10) -> None:
@@ -416,24 +440,24 @@ class SymbolicGNT:
 
     def mass_matrix(self, q) -> np.ndarray:
         """Full mass matrix ``M(q)`` (eq. 4.43), shape ``(nq, nq)``."""
-        return np.array(self._f_M(self._q(q)), dtype=float)
+        return np.array(self._f_M(self._q(q), self._pv), dtype=float)
 
     def coriolis(self, q, qdot) -> np.ndarray:
         """Full Coriolis/centrifugal vector ``C(q, qdot)`` (eq. 4.45), shape ``(nq,)``."""
         qdot = np.asarray(qdot, dtype=float).reshape(-1)
-        return np.array(self._f_C(self._q(q), qdot), dtype=float).reshape(-1)
+        return np.array(self._f_C(self._q(q), qdot, self._pv), dtype=float).reshape(-1)
 
     def constraint_matrix(self, q) -> np.ndarray:
         """Constraint matrix ``A(q)``, shape ``(3 (N + 1), nq)``; ``A qdot = 0``."""
-        return np.array(self._f_A(self._q(q)), dtype=float)
+        return np.array(self._f_A(self._q(q), self._pv), dtype=float)
 
     def null_space(self, q) -> np.ndarray:
         """Null-space matrix ``S(q)``, shape ``(nq, 2)``; ``qdot = S v``."""
-        return np.array(self._f_S(self._q(q)), dtype=float)
+        return np.array(self._f_S(self._q(q), self._pv), dtype=float)
 
     def null_space_dot(self, q, v) -> np.ndarray:
         """``S_dot(q, v)`` along ``qdot = S v`` (eq. 4.72-4.73), shape ``(nq, 2)``."""
-        return np.array(self._f_Sdot(self._q(q), self._v(v)), dtype=float)
+        return np.array(self._f_Sdot(self._q(q), self._v(v), self._pv), dtype=float)
 
     def reduced(self, q, v) -> tuple[np.ndarray, np.ndarray]:
         """Reduced mass matrix and Coriolis vector (eq. 4.74).
@@ -445,13 +469,13 @@ class SymbolicGNT:
         Cbar : ndarray, shape (2,)
             ``S^T (C(q, S v) + M S_dot v)``.
         """
-        Mb, Cb = self._f_red(self._q(q), self._v(v))
+        Mb, Cb = self._f_red(self._q(q), self._v(v), self._pv)
         return np.array(Mb, dtype=float), np.array(Cb, dtype=float).reshape(-1)
 
     def generalized_forces(self, q, qdot) -> np.ndarray:
         """External generalized forces ``Q(q, qdot)`` (gravity, drag, rolling), shape ``(nq,)``."""
         qdot = np.asarray(qdot, dtype=float).reshape(-1)
-        return np.array(self._f_Q(self._q(q), qdot), dtype=float).reshape(-1)
+        return np.array(self._f_Q(self._q(q), qdot, self._pv), dtype=float).reshape(-1)
 
     def reduced_forces(self, q, v) -> np.ndarray:
         """Projected external forces ``S^T Q(q, S v)``, shape ``(2,)``."""
@@ -479,10 +503,31 @@ class SymbolicGNT:
         """
         state = np.asarray(state, dtype=float).reshape(-1)
         q, v = state[: self.nq], state[self.nq : self.nq + 2]
-        qdot, Mb, h = self._f_rhs(q, v)
+        qdot, Mb, h = self._f_rhs(q, v, self._pv)
         rhs_v = np.array([tau_r, tau_l], dtype=float) - np.asarray(h, dtype=float).reshape(-1)
         vdot = np.linalg.solve(np.asarray(Mb, dtype=float), rhs_v)
         return np.concatenate([np.asarray(qdot, dtype=float).reshape(-1), vdot])
+
+    def rhs_full_space(self, t, state, tau_r, tau_l) -> np.ndarray:
+        """The same right-hand side, computed as the dissertation does at run time.
+
+        The lambdified full-space ``M(q)``, ``C(q, qdot)``, ``S(q)``, ``S_dot(q, v)``
+        and ``Q(q, qdot)`` are evaluated and projected numerically every call
+        (eq. 4.81-4.83): ``Mbar = S^T M S``, ``Cbar = S^T (C + M S_dot v)``,
+        ``Mbar vdot = Bbar tau - Cbar + S^T Q``. Used by the benchmark.
+        """
+        state = np.asarray(state, dtype=float).reshape(-1)
+        q, v = state[: self.nq], state[self.nq : self.nq + 2]
+        S = np.asarray(self._f_S(q, self._pv), dtype=float)
+        qdot = S @ v
+        M = np.asarray(self._f_M(q, self._pv), dtype=float)
+        C = np.asarray(self._f_C(q, qdot, self._pv), dtype=float).reshape(-1)
+        Sdot = np.asarray(self._f_Sdot(q, v, self._pv), dtype=float)
+        Q = np.asarray(self._f_Q(q, qdot, self._pv), dtype=float).reshape(-1)
+        Mbar = S.T @ M @ S                                   # eq. 4.75
+        Cbar = S.T @ (C + M @ (Sdot @ v))                    # eq. 4.74
+        vdot = np.linalg.solve(Mbar, self.Bbar @ np.array([tau_r, tau_l]) - Cbar + S.T @ Q)   # eq. 4.83
+        return np.concatenate([qdot, vdot])
 
     def kinetic_energy(self, q, v) -> float:
         """Kinetic energy ``1/2 v^T Mbar v`` (= ``1/2 qdot^T M qdot`` with ``qdot = S v``) [J]."""
@@ -492,4 +537,4 @@ class SymbolicGNT:
 
     def potential_energy(self, q) -> float:
         """Gravitational potential ``sum_k m_k g h(p_k)`` [J] (bodies at CoM, wheels at centres)."""
-        return float(self._f_V(self._q(q)))
+        return float(self._f_V(self._q(q), self._pv))

@@ -101,16 +101,25 @@ class HeightField:
         return hx, hy
 
     def segment_gradients(self, points, extra_slope=(0.0, 0.0)) -> list:
-        """Per segment ``(grad at CoM, grad at right wheel, grad at left wheel)`` for
-        :class:`gnt_fmu.kinematics.ChainPoints`; one vectorised spline call."""
+        """Per segment ``(grad_com, grad_right, grad_left, cos_right, cos_left)`` for
+        :class:`gnt_fmu.kinematics.ChainPoints`: height gradients [1] at the CoM and
+        the wheel centres, and cos of the inclination at each wheel (for normal
+        loads). One vectorised spline call for all points."""
         n = len(points.com_x)
         if self._spline is None:
             grad = (float(self.slope[0] + extra_slope[0]), float(self.slope[1] + extra_slope[1]))
-            return [(grad, grad, grad)] * n
+            cos = cos_slope(grad)
+            return [(grad, grad, grad, cos, cos)] * n
         hx, hy = self.gradient(points.com_x + points.right_x + points.left_x,
                                points.com_y + points.right_y + points.left_y, extra_slope)
-        hx, hy = hx.tolist(), hy.tolist()
-        return [((hx[i], hy[i]), (hx[n + i], hy[n + i]), (hx[2 * n + i], hy[2 * n + i])) for i in range(n)]
+        grads = list(zip(hx.tolist(), hy.tolist()))
+        return [(grads[i], grads[n + i], grads[2 * n + i], cos_slope(grads[n + i]), cos_slope(grads[2 * n + i]))
+                for i in range(n)]
+
+
+def cos_slope(grad) -> float:
+    """cos of the terrain inclination, 1/sqrt(1 + |grad h|^2)."""
+    return 1.0 / math.sqrt(1.0 + grad[0] * grad[0] + grad[1] * grad[1])
 
 
 def slope_angle_gradient(angle_deg: float) -> float:

@@ -1,0 +1,146 @@
+"""Benchmark of the GNT mechanics (prints numbers; not a test).
+
+1. Right-hand-side cost for N = 0, 1, 3, 10, 30, 50 trailers.
+2. Wall time and real-time factor of a 60 s G3T scenario (torques, slope,
+   rolling resistance and drag), with the O(N) model.
+3. The same scenario with the dissertation's symbolic approach (sympy
+   derivation plus lambdify, N <= 3), measured in the same run:
+   (a) as the text does it: parameters kept as symbols (section 6.5.2) and the
+       full-space M, C, S, Sdot, Q projected at run time (eq. 4.81-4.83);
+   (b) faster variants that insert the parameter values before deriving, with
+       the projection at run time or done symbolically before lambdify.
+
+Run:  python examples/benchmark.py  [--quick]
+Machines here are shared and noisy: compare ratios from one run.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+import timeit
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from gnt_fmu.config import vehicle_from_dict  # noqa: E402
+from gnt_fmu.forces import static_axle_loads  # noqa: E402
+from gnt_fmu.integration import Tolerances, advance  # noqa: E402
+from gnt_fmu.model import GNTModel  # noqa: E402
+
+TABLE_6_1 = dict(a=0.05, b=0.24, L=0.25, Lh=0.20, m=16.0, I=0.537, r=0.095, m_w=0.5, I_w=0.0023, Cd=1.0, A=0.5)
+SLOPE = math.tan(math.radians(1.0))
+RTOL, ATOL = 1e-8, 1e-9
+T_END = 60.0
+
+
+def scenario_vehicle(n_trailers: int):
+    """Table 6.1 segments with drag, rolling resistance 0.015 and a 1-degree slope."""
+    segments = [dict(TABLE_6_1, **({"L": 0.0, "Lh": 0.0} if i == 0 else {})) for i in range(n_trailers + 1)]
+    return vehicle_from_dict({
+        "environment": {"g": 9.81, "rho_air": 1.2},
+        "terrain": {"mu_rr": 0.015, "slope": [SLOPE, 0.0]},
+        "initial": {"psi": [0.0] * (n_trailers + 1)},
+        "segment": segments,
+    })
+
+
+def tau_r(t):
+    return 2.0 + 0.4 * math.sin(0.5 * t)
+
+
+def tau_l(t):
+    return 2.0 - 0.4 * math.sin(0.5 * t)
+
+
+def inputs(t):
+    return np.array([tau_r(t), tau_l(t), 0.0, 0.0, 0.0, 0.0])
+
+
+def rhs_costs(ns, repeat):
+    print("1. right-hand-side evaluation time (min of repeats)")
+    print(f"   {'N':>3} {'us/call':>9} {'us/segment':>11}")
+    costs = {}
+    for n in ns:
+        model = GNTModel(scenario_vehicle(n))
+        x = model.initial_state()
+        x[model.i_nu] = (12.0, 10.0)
+        x[model.i_psi] = np.linspace(0.0, 0.2, n + 1)
+        u = inputs(1.0)
+        per_call = min(timeit.repeat(lambda: model.rhs(0.0, x, u), number=repeat, repeat=5)) / repeat
+        costs[n] = per_call
+        print(f"   {n:>3} {per_call * 1e6:9.1f} {per_call * 1e6 / (n + 1):11.2f}")
+    n_lo, n_hi = min(n for n in ns if n >= 10), max(ns)
+    print(f"   cost ratio N={n_hi} / N={n_lo}: {costs[n_hi] / costs[n_lo]:.2f} "
+          f"(segment ratio {(n_hi + 1) / (n_lo + 1):.2f}; linear growth if not larger)")
+    return costs
+
+
+def run_numeric(n, tolerances):
+    model = GNTModel(scenario_vehicle(n))
+    start = time.perf_counter()
+    seg = advance(model, model.initial_state(), 0.0, T_END, inputs, tolerances)
+    wall = time.perf_counter() - start
+    x = seg.x[-1]
+    return wall, seg.n_rhs, np.concatenate([x[:model.i_nu.stop]])
+
+
+def run_symbolic(n, full_space: bool, symbolic_parameters: bool = False):
+    from gnt_fmu.symbolic import SymbolicGNT
+
+    vehicle = scenario_vehicle(n)
+    start = time.perf_counter()
+    loads = 0.5 * static_axle_loads(vehicle) / math.sqrt(1 + SLOPE ** 2)
+    sym = SymbolicGNT(vehicle.segments, g=9.81, rho_air=1.2, slope=(SLOPE, 0.0), mu_rr=vehicle.terrain.mu_rr,
+                      wheel_normal_loads=loads, eps_drag=vehicle.options.v_eps_drag,
+                      eps_roll=vehicle.options.v_eps_roll, symbolic_parameters=symbolic_parameters)
+    derive = time.perf_counter() - start
+    rhs = sym.rhs_full_space if full_space else sym.rhs
+    state0 = np.zeros(sym.nq + 2)
+    start = time.perf_counter()
+    sol = solve_ivp(lambda t, s: rhs(t, s, tau_r(t), tau_l(t)), (0.0, T_END), state0, method="DOP853",
+                    rtol=RTOL, atol=ATOL, t_eval=[T_END])
+    integrate = time.perf_counter() - start
+    return derive, integrate, sol.nfev, sol.y[:, -1]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="fewer repetitions")
+    args = parser.parse_args(argv)
+    repeat = 200 if args.quick else 1000
+
+    rhs_costs([0, 1, 3, 10, 30, 50], repeat)
+
+    tol = Tolerances(rtol=RTOL, atol=ATOL, method="DOP853")
+    print(f"\n2. {T_END:g} s G3T scenario (slope tan 1 deg, mu_rr 0.015, drag Cd 1 A 0.5), DOP853 rtol {RTOL:g}")
+    wall, nfev, x_num = run_numeric(3, tol)
+    ref_wall, _, x_ref = run_numeric(3, Tolerances(rtol=1e-12, atol=1e-13))
+    err_num = np.abs(x_num - x_ref).max()
+    print(f"   O(N) model: wall {wall:.3f} s, real-time factor {T_END / wall:.0f}x, {nfev} RHS calls, "
+          f"max state error vs rtol 1e-12 reference {err_num:.2e}")
+
+    print("\n3. symbolic approach (sympy derivation + lambdify), same scenario and tolerance")
+    print(f"   {'N':>3} {'derive+lambdify [s], symbolic parameters':>42} {'numeric parameters':>20}")
+    for n in (0, 1, 2):
+        print(f"   {n:>3} {run_symbolic(n, True, True)[0]:42.2f} {run_symbolic(n, True, False)[0]:20.2f}")
+    cases = (("(a) as in the text: symbolic parameters, full-space M, C, S, Sdot, Q projected each call", True, True),
+             ("(b1) numeric parameters, full-space projection each call", True, False),
+             ("(b2) numeric parameters, projection done symbolically before lambdify", False, False))
+    for label, full, symbolic_parameters in cases:
+        derive, integrate, nfev_s, state = run_symbolic(3, full, symbolic_parameters)
+        total = derive + integrate
+        err = np.abs(state - x_ref).max()
+        print(f"   G3T, {label}:")
+        print(f"      derive+lambdify {derive:.2f} s + integrate {integrate:.2f} s = {total:.2f} s "
+              f"({nfev_s} RHS calls, {integrate / nfev_s * 1e6:.0f} us/call), max state error {err:.2e}")
+        print(f"      O(N) model is {total / wall:.0f}x faster end to end "
+              f"({integrate / wall:.1f}x on integration alone)")
+
+
+if __name__ == "__main__":
+    main()
