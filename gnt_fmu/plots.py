@@ -17,11 +17,11 @@ COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
 
 def _segment_outline(P, psi, seg):
-    """Chassis rectangle of one segment: from 0.4 b behind the axle to 0.4 b ahead of the CoM."""
+    """Chassis rectangle of one segment: from 0.6 b behind the axle to 0.6 b ahead of the CoM."""
     t = np.array([np.cos(psi), np.sin(psi)])
     n = np.array([-t[1], t[0]])
-    back, front = -0.4 * seg.b, max(seg.a, 0.0) + 0.4 * seg.b
-    half = 0.75 * seg.b
+    back, front = -0.6 * seg.b, max(seg.a, 0.0) + 0.6 * seg.b
+    half = 0.7 * seg.b
     return np.array([P + back * t - half * n, P + front * t - half * n,
                      P + front * t + half * n, P + back * t + half * n])
 
