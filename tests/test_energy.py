@@ -88,3 +88,13 @@ def test_power_columns_are_consistent():
     eta = res["eta"]
     assert (eta[(res.time > 0.5) & (res.time < 5)] > 0).all() and (eta[(res.time > 0.5) & (res.time < 5)] <= 1).all()
     assert (eta[res.time > 5.2] == 0).all()          # no input power while regenerating: defined as 0
+
+
+def test_fifty_trailers_simulate_with_balanced_energy():
+    """N = 50 (an O(N) right-hand side, no expression growth): runs, articulates, balances."""
+    vehicle = make_vehicle(50, mu_rr=0.01, Cd=1.0, A=0.5, slope=(0.002, 0.001))
+    res = simulate(vehicle, "6.0 + 2*np.sin(t)", "6.0 - 2*np.sin(t)", t_end=10.0, dt_out=0.5)
+    assert res.completed and res["v0"][-1] > 0.2
+    assert np.abs(res["beta1"]).max() > 0.3
+    residual, _ = work_energy_residual(res)
+    assert abs(residual) < 1e-6
