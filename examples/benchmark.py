@@ -11,7 +11,8 @@
        the projection at run time or done symbolically before lambdify.
 
 Run:  python examples/benchmark.py  [--quick]
-Machines here are shared and noisy: compare ratios from one run.
+Machines here are shared and noisy: compare ratios from one run. Integration
+times are the best of 3 runs (both models); a derivation is timed once.
 """
 from __future__ import annotations
 
@@ -80,13 +81,20 @@ def rhs_costs(ns, repeat):
     return costs
 
 
-def run_numeric(n, tolerances):
+def best_of(repeats, run):
+    """Shortest wall time of ``repeats`` calls of ``run()`` and its last result."""
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = run()
+        best = min(best, time.perf_counter() - start)
+    return best, result
+
+
+def run_numeric(n, tolerances, repeats=3):
     model = GNTModel(scenario_vehicle(n))
-    start = time.perf_counter()
-    seg = advance(model, model.initial_state(), 0.0, T_END, inputs, tolerances)
-    wall = time.perf_counter() - start
-    x = seg.x[-1]
-    return wall, seg.n_rhs, np.concatenate([x[:model.i_nu.stop]])
+    wall, seg = best_of(repeats, lambda: advance(model, model.initial_state(), 0.0, T_END, inputs, tolerances))
+    return wall, seg.n_rhs, seg.x[-1][:model.i_nu.stop]
 
 
 def run_symbolic(n, full_space: bool, symbolic_parameters: bool = False):
@@ -101,10 +109,8 @@ def run_symbolic(n, full_space: bool, symbolic_parameters: bool = False):
     derive = time.perf_counter() - start
     rhs = sym.rhs_full_space if full_space else sym.rhs
     state0 = np.zeros(sym.nq + 2)
-    start = time.perf_counter()
-    sol = solve_ivp(lambda t, s: rhs(t, s, tau_r(t), tau_l(t)), (0.0, T_END), state0, method="DOP853",
-                    rtol=RTOL, atol=ATOL, t_eval=[T_END])
-    integrate = time.perf_counter() - start
+    integrate, sol = best_of(3, lambda: solve_ivp(lambda t, s: rhs(t, s, tau_r(t), tau_l(t)), (0.0, T_END), state0,
+                                                  method="DOP853", rtol=RTOL, atol=ATOL, t_eval=[T_END]))
     return derive, integrate, sol.nfev, sol.y[:, -1]
 
 
@@ -119,27 +125,28 @@ def main(argv=None):
     tol = Tolerances(rtol=RTOL, atol=ATOL, method="DOP853")
     print(f"\n2. {T_END:g} s G3T scenario (slope tan 1 deg, mu_rr 0.015, drag Cd 1 A 0.5), DOP853 rtol {RTOL:g}")
     wall, nfev, x_num = run_numeric(3, tol)
-    ref_wall, _, x_ref = run_numeric(3, Tolerances(rtol=1e-12, atol=1e-13))
+    _, _, x_ref = run_numeric(3, Tolerances(rtol=1e-12, atol=1e-13), repeats=1)
     err_num = np.abs(x_num - x_ref).max()
     print(f"   O(N) model: wall {wall:.3f} s, real-time factor {T_END / wall:.0f}x, {nfev} RHS calls, "
           f"max state error vs rtol 1e-12 reference {err_num:.2e}")
 
-    print("\n3. symbolic approach (sympy derivation + lambdify), same scenario and tolerance")
-    print(f"   {'N':>3} {'derive+lambdify [s], symbolic parameters':>42} {'numeric parameters':>20}")
-    for n in (0, 1, 2):
-        print(f"   {n:>3} {run_symbolic(n, True, True)[0]:42.2f} {run_symbolic(n, True, False)[0]:20.2f}")
-    cases = (("(a) as in the text: symbolic parameters, full-space M, C, S, Sdot, Q projected each call", True, True),
+    print("\n3. symbolic approach (sympy derivation + lambdify), same scenario and tolerance, N <= 3")
+    cases = (("(a) as in the text: symbolic parameters (6.5.2), full-space M, C, S, Sdot, Q "
+              "projected each call (eq. 4.81-4.83)", True, True),
              ("(b1) numeric parameters, full-space projection each call", True, False),
              ("(b2) numeric parameters, projection done symbolically before lambdify", False, False))
     for label, full, symbolic_parameters in cases:
-        derive, integrate, nfev_s, state = run_symbolic(3, full, symbolic_parameters)
-        total = derive + integrate
-        err = np.abs(state - x_ref).max()
-        print(f"   G3T, {label}:")
-        print(f"      derive+lambdify {derive:.2f} s + integrate {integrate:.2f} s = {total:.2f} s "
-              f"({nfev_s} RHS calls, {integrate / nfev_s * 1e6:.0f} us/call), max state error {err:.2e}")
-        print(f"      O(N) model is {total / wall:.0f}x faster end to end "
-              f"({integrate / wall:.1f}x on integration alone)")
+        print(f"   {label}")
+        print(f"   {'N':>3} {'derive [s]':>10} {'integrate [s]':>13} {'us/call':>8} {'total [s]':>9} "
+              f"{'O(N) [s]':>8} {'speed-up':>8} {'integration only':>16} {'max err':>8} {'O(N) err':>8}")
+        for n in (0, 1, 2, 3):
+            wall, _, x_num = run_numeric(n, tol)
+            _, _, x_ref = run_numeric(n, Tolerances(rtol=1e-12, atol=1e-13), repeats=1)
+            derive, integrate, nfev_s, state = run_symbolic(n, full, symbolic_parameters)
+            total = derive + integrate
+            print(f"   {n:>3} {derive:10.2f} {integrate:13.2f} {integrate / nfev_s * 1e6:8.0f} {total:9.2f} "
+                  f"{wall:8.3f} {total / wall:7.0f}x {integrate / wall:15.1f}x "
+                  f"{np.abs(state - x_ref).max():8.1e} {np.abs(x_num - x_ref).max():8.1e}")
 
 
 if __name__ == "__main__":

@@ -15,12 +15,14 @@ Examples::
     gnt-sim my_vehicle.toml --tau-r "np.where(t < 5, 1.0, -0.5)" --tau-l 1.0 \\
         --tau-brake-r 0 --t-end 10 --dt-out 0.01 -o out/run.csv
 
-Exit status: 0 done, 2 bad input, 3 stopped by a jackknife (results up to the
-stop are written), 4 integration failure.
+Exit status: 0 done, 2 bad input (an input that breaks its rule during the run
+stops it, results up to there are written), 3 stopped by a jackknife (results
+up to the stop are written), 4 integration failure.
 """
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -82,8 +84,8 @@ def main(argv: list[str] | None = None) -> int:
                    for name in ("tau-r", "tau-l", "tau-brake-r", "tau-brake-l")}
         tolerances = Tolerances(rtol=args.rtol, atol=args.atol, method=args.method)
         for flag, value in (("--t-end", args.t_end), ("--dt-out", args.dt_out)):
-            if not value > 0:
-                raise SignalError(f"{flag} = {value}: must be > 0")
+            if not (math.isfinite(value) and value > 0):
+                raise SignalError(f"{flag} = {value}: must be finite and > 0")
     except (ConfigError, SignalError, ValueError) as exc:
         print(f"gnt-sim: error: {exc}", file=sys.stderr)
         return 2
@@ -95,15 +97,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\ngnt-sim: error: simulation failed: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 4
     out = Path(args.output)
-    write_csv(result, out)
-    write_metadata(result, out.with_suffix(".meta.json"), vehicle=str(args.vehicle),
-                   tolerances=vars(tolerances) if hasattr(tolerances, "__dict__") else str(tolerances),
-                   command=sys.argv)
-    written = [out, out.with_suffix(".meta.json")]
-    if not args.no_plots:
-        from .plots import write_plots
+    try:
+        write_csv(result, out)
+        write_metadata(result, out.with_suffix(".meta.json"), vehicle=str(args.vehicle),
+                       tolerances=vars(tolerances), command=sys.argv)
+        written = [out, out.with_suffix(".meta.json")]
+        if not args.no_plots:
+            from .plots import write_plots
 
-        written += write_plots(result, vehicle, out.with_suffix(""))
+            written += write_plots(result, vehicle, out.with_suffix(""))
+    except OSError as exc:
+        print(f"gnt-sim: error: -o = {str(out)!r}: cannot write results ({exc.strerror or exc})", file=sys.stderr)
+        return 2
     if not args.quiet:
         print(f"wrote {', '.join(str(p) for p in written)}", file=sys.stderr)
         print(f"t = {result.time[-1]:.6g} s: x0 = {result['x0'][-1]:.6g} m, y0 = {result['y0'][-1]:.6g} m, "
@@ -112,6 +117,10 @@ def main(argv: list[str] | None = None) -> int:
     if result.jackknife:
         print(f"gnt-sim: stopped: {result.jackknife.message}", file=sys.stderr)
         return 3
+    if result.error:
+        print(f"gnt-sim: error: stopped at t = {result.time[-1]:.6g} s (results up to there written): "
+              f"{result.error}", file=sys.stderr)
+        return 2 if result.error_kind == "input" else 4
     return 0
 
 

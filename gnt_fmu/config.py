@@ -194,6 +194,10 @@ def _segments(problems: list[str], raw: dict) -> list[Segment]:
     segments = []
     for i, table in enumerate(tables):
         path = f"segment[{i}]."
+        if not isinstance(table, dict):
+            problems.append(f"segment[{i}] = {_fmt(table)}: must be a table ([[segment]])")
+            segments.append(None)
+            continue
         _unknown_keys(problems, path, table, SEGMENT_KEYS)
         values = {}
         for key, rule in _SEGMENT_RULES.items():
@@ -218,18 +222,18 @@ def _segments(problems: list[str], raw: dict) -> list[Segment]:
 def _environment(problems: list[str], raw: dict) -> Environment:
     table = _table(problems, raw, "environment")
     _unknown_keys(problems, "environment.", table, ("g", "rho_air"))
-    g = _number(problems, "environment.g", table.get("g", 9.81), ">= 0")
+    g = _number(problems, "environment.g", table.get("g", 9.81), "> 0")
     rho = _number(problems, "environment.rho_air", table.get("rho_air", 1.2), ">= 0")
     return Environment(g=g if g is not None else 9.81, rho_air=rho if rho is not None else 1.2)
 
 
-def _number_list(problems: list[str], path: str, value: Any, length: int, rule: str) -> list | None:
+def _number_list(problems: list[str], path: str, value: Any, length: int, rule: str,
+                 each: str = "segment") -> list | None:
     if not isinstance(value, list):
         problems.append(f"{path} = {_fmt(value)}: must be a list of {length} numbers")
         return None
     if len(value) != length:
-        problems.append(f"{path} = {_fmt(value)}: must have {length} entries (one per "
-                        f"{'segment' if path.endswith(('mu_rr', 'psi')) else 'item'}), has {len(value)}")
+        problems.append(f"{path} = {_fmt(value)}: must have {length} entries (one per {each}), has {len(value)}")
         return None
     out = [_number(problems, f"{path}[{k}]", v, rule) for k, v in enumerate(value)]
     return None if any(v is None for v in out) else out
@@ -244,7 +248,8 @@ def _terrain(problems: list[str], raw: dict, n_segments: int, base_dir: Path | N
     else:
         value = _number(problems, "terrain.mu_rr", mu, ">= 0")
         mu_list = [value if value is not None else 0.0] * n_segments
-    slope = _number_list(problems, "terrain.slope", table.get("slope", [0.0, 0.0]), 2, "finite")
+    slope = _number_list(problems, "terrain.slope", table.get("slope", [0.0, 0.0]), 2, "finite",
+                         each="direction, [dh/dx, dh/dy]")
     heightmap = None
     if "heightmap" in table:
         name = table["heightmap"]
@@ -254,6 +259,13 @@ def _terrain(problems: list[str], raw: dict, n_segments: int, base_dir: Path | N
             heightmap = Path(name) if Path(name).is_absolute() or base_dir is None else base_dir / name
             if not heightmap.is_file():
                 problems.append(f"terrain.heightmap = {_fmt(name)}: file not found ({heightmap})")
+            else:
+                from .terrain import HeightMapError, read_heightmap
+
+                try:
+                    read_heightmap(heightmap, name)
+                except HeightMapError as exc:
+                    problems.append(str(exc))
     return TerrainSpec(mu_rr=tuple(mu_list), slope=tuple(slope or (0.0, 0.0)), heightmap=heightmap)
 
 
@@ -272,7 +284,7 @@ def _initial(problems: list[str], raw: dict, n_segments: int) -> InitialState:
     else:
         psi0 = _number(problems, "initial.psi0", table.get("psi0", 0.0)) or 0.0
         beta = _number_list(problems, "initial.beta", table.get("beta", [0.0] * (n_segments - 1)),
-                            n_segments - 1, "finite") or [0.0] * (n_segments - 1)
+                            n_segments - 1, "finite", each="joint") or [0.0] * (n_segments - 1)
         psi = [psi0]
         for b in beta:                       # beta_i = psi_{i-1} - psi_i
             psi.append(psi[-1] - b)
@@ -297,11 +309,11 @@ def _check_geometry(problems: list[str], vehicle: Vehicle) -> None:
     """Rules that involve several keys: static axle loads, initial jackknife."""
     from .forces import static_axle_loads   # late import: forces depends on this module
 
-    loads = static_axle_loads(vehicle)
+    loads = static_axle_loads(vehicle, g=1.0)      # per unit g: the sign is what matters
     for i, load in enumerate(loads):
         if not load > 0:
             problems.append(
-                f"segment[{i}]: static axle load = {load:.6g} N: must be > 0 (the CoM offset a and the "
+                f"segment[{i}]: static axle load = {load * vehicle.environment.g:.6g} N: must be > 0 (the CoM offset a and the "
                 f"hitch offsets Lh put the weight of segment {i} on its hitch, so its axle would lift)")
     psi = np.asarray(vehicle.initial.psi)
     beta = psi[:-1] - psi[1:]

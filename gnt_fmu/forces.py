@@ -85,6 +85,7 @@ def aerodynamic_drag(drag_coef, a, w, v, v_eps):
 def brake_torque(tau_brake, omega, omega_eps):
     """Friction-brake torque on one tractor wheel [N m] and its dissipation [W].
 
+    ``tau_brake`` is the magnitude (>= 0, checked by :func:`gnt_fmu.model.check_inputs`).
     ``tau = -|tau_brake| tanh(omega / omega_eps)``: it always opposes the spin and
     vanishes at standstill, so it can never drive a wheel backwards through zero
     (a smooth Coulomb law; ``model.omega_eps_brake`` sets the width).

@@ -14,6 +14,8 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .model import check_inputs
+
 
 @dataclass(frozen=True)
 class Tolerances:
@@ -82,17 +84,25 @@ def advance(model, x0: np.ndarray, t0: float, t1: float, inputs: Callable[[float
 
     ``inputs(t)`` returns the input vector (see :data:`gnt_fmu.model.INPUT_NAMES`).
     ``t_eval`` are the sample times to return (default: only ``t1``). Raises
-    ``RuntimeError`` if the integrator fails (the message says why).
+    :class:`gnt_fmu.model.InputError` for an input that breaks its rule (checked
+    at every evaluation, never integrated) and ``RuntimeError`` if the
+    integrator fails (the message says why).
     """
     x0 = np.asarray(x0, dtype=float)
     if t1 <= t0:
         return Segment(t=np.array([t0]), x=x0[None, :].copy())
     events = [_jackknife_event(model)] if model.n_segments > 1 else None
-    sol = solve_ivp(lambda t, x: model.rhs(t, x, inputs(t)), (t0, t1), x0, method=tolerances.method,
+    def rhs(t, x):
+        u = inputs(t)
+        check_inputs(u, t)
+        return model.rhs(t, x, u)
+
+    sol = solve_ivp(rhs, (t0, t1), x0, method=tolerances.method,
                     rtol=tolerances.rtol, atol=tolerances.atol, max_step=tolerances.max_step,
                     t_eval=np.array([t1]) if t_eval is None else t_eval, events=events)
     if sol.status == -1:
-        raise RuntimeError(f"integration failed at t = {sol.t[-1] if sol.t.size else t0:.6g} s: {sol.message}")
+        t_fail = float(np.asarray(sol.t)[-1]) if len(sol.t) else t0
+        raise RuntimeError(f"integration failed at t = {t_fail:.6g} s: {sol.message}")
     t, x = np.asarray(sol.t), np.asarray(sol.y).reshape(x0.size, -1).T
     jackknife = None
     if sol.status == 1 and sol.t_events[0].size:

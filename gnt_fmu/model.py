@@ -34,6 +34,33 @@ from .terrain import HeightField
 
 INPUT_NAMES = ("tau_r0", "tau_l0", "tau_brake_r0", "tau_brake_l0", "slope_x", "slope_y")
 ENERGY_NAMES = ("E_mech", "E_regen", "E_drag", "E_roll", "E_brake", "E_grav")
+INPUT_UNITS = {"tau_r0": "N.m", "tau_l0": "N.m", "tau_brake_r0": "N.m", "tau_brake_l0": "N.m",
+               "slope_x": "1", "slope_y": "1"}
+
+
+class InputError(ValueError):
+    """An input value breaks its rule; the message names the input, the value and the rule."""
+
+
+def input_problems(u) -> list[str]:
+    """Every rule an input vector breaks: all finite, brake torques >= 0."""
+    problems = []
+    for name, value in zip(INPUT_NAMES, u):
+        if not math.isfinite(value):
+            problems.append(f"{name} = {value}: must be finite")
+        elif name.startswith("tau_brake") and value < 0:
+            problems.append(f"{name} = {value:g} N.m: must be >= 0 (a brake torque magnitude)")
+    return problems
+
+
+def check_inputs(u, t: float | None = None) -> None:
+    """Raise :class:`InputError` if ``u`` breaks a rule of :func:`input_problems`."""
+    if u[2] >= 0.0 and u[3] >= 0.0 and math.isfinite(sum(u)):   # fast path (every RHS call)
+        return
+    problems = input_problems(u)
+    if problems:
+        at = f" at t = {t:.6g} s" if t is not None else ""
+        raise InputError(f"invalid input{at}: " + "; ".join(problems))
 
 
 @dataclass

@@ -55,7 +55,7 @@ def write_metadata(result, path: str | Path, **run_info) -> Path:
     meta = {
         "columns": columns,
         "completed": result.completed,
-        "stop_message": result.jackknife.message if result.jackknife else None,
+        "stop_message": result.stop_message,
         "stats": result.stats,
         **run_info,
     }

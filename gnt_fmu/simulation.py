@@ -13,6 +13,7 @@ routine the FMU wrapper uses) and reports progress through an optional callback.
 """
 from __future__ import annotations
 
+import math
 import time as _time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -21,7 +22,7 @@ import numpy as np
 
 from .inputs import parse_signal
 from .integration import Jackknife, Tolerances, advance
-from .model import GNTModel
+from .model import INPUT_NAMES, INPUT_UNITS, GNTModel, InputError
 from .variables import output_variables
 
 Signal = Callable[[float], float] | float
@@ -42,6 +43,8 @@ class SimulationResult:
     units: dict[str, str]
     inputs: dict[str, np.ndarray]
     jackknife: Jackknife | None = None
+    error: str | None = None          # why the run stopped early, other than a jackknife
+    error_kind: str | None = None     # "input" (an input broke its rule) or "integration"
     stats: dict = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -53,7 +56,11 @@ class SimulationResult:
 
     @property
     def completed(self) -> bool:
-        return self.jackknife is None
+        return self.jackknife is None and self.error is None
+
+    @property
+    def stop_message(self) -> str | None:
+        return self.jackknife.message if self.jackknife else self.error
 
 
 def input_function(tau_r: Signal, tau_l: Signal, tau_brake_r: Signal = 0.0, tau_brake_l: Signal = 0.0,
@@ -69,14 +76,14 @@ def simulate(vehicle, tau_r: Signal, tau_l: Signal, t_end: float, dt_out: float,
              slope_x: Signal = 0.0, slope_y: Signal = 0.0) -> SimulationResult:
     """Simulate ``vehicle`` from its initial state for ``t_end`` [s], sampling every ``dt_out`` [s].
 
-    Stops early (``result.jackknife`` set, samples up to that time kept) when a
-    joint angle leaves the jackknife limit. ``progress(t, t_end)`` is called
+    Stops early, keeping the samples up to the stop, when a joint angle leaves
+    the jackknife limit (``result.jackknife``), when an input breaks its rule
+    or the integrator fails (``result.error``). ``progress(t, t_end)`` is called
     after every chunk.
     """
-    if not t_end > 0:
-        raise ValueError(f"t_end = {t_end}: must be > 0")
-    if not dt_out > 0:
-        raise ValueError(f"dt_out = {dt_out}: must be > 0")
+    for name, value in (("t_end", t_end), ("dt_out", dt_out)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} = {value}: must be finite and > 0")
     model = GNTModel(vehicle)
     u_of_t = input_function(tau_r, tau_l, tau_brake_r, tau_brake_l, slope_x, slope_y)
     n_out = int(np.floor(t_end / dt_out + 1e-9))
@@ -85,9 +92,17 @@ def simulate(vehicle, tau_r: Signal, tau_l: Signal, t_end: float, dt_out: float,
     states, times = [x], [0.0]
     jackknife, n_rhs, start = None, 0, _time.perf_counter()
     chunk = max(1, len(t_samples) // 100)          # ~100 progress reports
+    error = error_kind = None
     for k in range(0, len(t_samples) - 1, chunk):
         t_chunk = t_samples[k: k + chunk + 1]
-        seg = advance(model, x, t_chunk[0], t_chunk[-1], u_of_t, tolerances, t_eval=t_chunk[1:])
+        try:
+            seg = advance(model, x, t_chunk[0], t_chunk[-1], u_of_t, tolerances, t_eval=t_chunk[1:])
+        except InputError as exc:
+            error, error_kind = str(exc), "input"
+            break
+        except RuntimeError as exc:
+            error, error_kind = str(exc), "integration"
+            break
         n_rhs += seg.n_rhs
         states.extend(seg.x)
         times.extend(seg.t)
@@ -97,20 +112,19 @@ def simulate(vehicle, tau_r: Signal, tau_l: Signal, t_end: float, dt_out: float,
         if seg.jackknife:
             jackknife = seg.jackknife
             break
-    return _tabulate(model, np.array(times), np.array(states), u_of_t, jackknife,
-                     {"n_rhs": n_rhs, "wall_time_s": _time.perf_counter() - start})
+    result = _tabulate(model, np.array(times), np.array(states), u_of_t, jackknife,
+                       {"n_rhs": n_rhs, "wall_time_s": _time.perf_counter() - start})
+    result.error, result.error_kind = error, error_kind
+    return result
 
 
 def _tabulate(model, times, states, u_of_t, jackknife, stats) -> SimulationResult:
-    from .model import INPUT_NAMES
-
     rows = [model.outputs(x, u_of_t(t)) for t, x in zip(times, states)]
     names = model.output_names()
     columns = {name: np.array([row[name] for row in rows]) for name in names}
     inputs = np.array([u_of_t(t) for t in times])
     units = {name: unit for name, (unit, _) in output_variables(model.n_segments).items()}
-    units.update({"tau_r0": "N.m", "tau_l0": "N.m", "tau_brake_r0": "N.m", "tau_brake_l0": "N.m",
-                  "slope_x": "1", "slope_y": "1"})
+    units.update(INPUT_UNITS)
     return SimulationResult(time=times, columns=columns, units=units,
                             inputs={n: inputs[:, k] for k, n in enumerate(INPUT_NAMES)},
                             jackknife=jackknife, stats=stats)

@@ -32,23 +32,28 @@ class HeightMapError(ValueError):
     pass
 
 
-def read_heightmap(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Grid ``x`` (nx,), ``y`` (ny,) and heights ``H`` (ny, nx) [m] from a CSV file."""
+def read_heightmap(path: Path, name: str | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Grid ``x`` (nx,), ``y`` (ny,) and heights ``H`` (ny, nx) [m] from a CSV file.
+
+    ``name`` is the file name as written in the vehicle file (for messages)."""
+    label = repr(str(name if name is not None else path))
     try:
         rows = [line.split(",") for line in Path(path).read_text().splitlines() if line.strip()]
         x = np.array([float(v) for v in rows[0][1:]])
         y = np.array([float(r[0]) for r in rows[1:]])
         H = np.array([[float(v) for v in r[1:]] for r in rows[1:]])
     except (OSError, ValueError, IndexError) as exc:
-        raise HeightMapError(f"terrain.heightmap = {str(path)!r}: cannot read a numeric grid ({exc})") from None
+        raise HeightMapError(f"terrain.heightmap = {label}: cannot read a numeric grid ({exc})") from None
     problems = []
     for name, grid in (("x", x), ("y", y)):
         if grid.size < 4 or np.any(np.diff(grid) <= 0):
             problems.append(f"{name} grid must be strictly increasing with >= 4 points (has {grid.size})")
     if H.shape != (y.size, x.size):
         problems.append(f"heights must form a {y.size} x {x.size} table, got rows of unequal length")
+    elif not np.all(np.isfinite(H)):
+        problems.append("heights must be finite")
     if problems:
-        raise HeightMapError(f"terrain.heightmap = {str(path)!r}: " + "; ".join(problems))
+        raise HeightMapError(f"terrain.heightmap = {label}: " + "; ".join(problems))
     return x, y, H
 
 

@@ -32,12 +32,20 @@ def test_brake_holds_on_a_slope_with_small_creep():
     assert res["x0"][-1] < 0          # creeps downhill, never uphill
 
 
-def test_brake_torque_sign_is_ignored():
-    """A negative brake command is taken as its magnitude: still only dissipates."""
+def test_negative_brake_torque_is_rejected_not_integrated():
+    """A brake torque is a magnitude: a negative command stops the run with a clear message."""
     omega = 1.0 / 0.095
     vehicle = make_vehicle(0, omega=(omega, omega))
-    res = simulate(vehicle, 0.0, 0.0, t_end=2.0, dt_out=0.1, tau_brake_r=-0.5, tau_brake_l=-0.5)
-    assert res["v0"][-1] < res["v0"][0]
+    res = simulate(vehicle, 0.0, 0.0, t_end=2.0, dt_out=0.1, tau_brake_r=lambda t: 0.5 if t < 1 else -0.5)
+    assert not res.completed and res.error_kind == "input"
+    assert "tau_brake_r0 = -0.5 N.m: must be >= 0" in res.error
+    assert res.time[-1] == pytest.approx(1.0, abs=0.1)       # samples before the bad input are kept
+
+
+def test_non_finite_torque_is_rejected():
+    vehicle = make_vehicle(1)
+    res = simulate(vehicle, "np.where(t < 0.3, 1.0, np.nan)", 1.0, t_end=1.0, dt_out=0.1)
+    assert res.error_kind == "input" and "tau_r0 = nan: must be finite" in res.error
 
 
 def test_jackknife_stops_with_time_joint_and_angle():

@@ -61,9 +61,9 @@ def test_decelerating_downhill_run_regenerates():
     assert (res["P_mech"][1:-1] < 0).all()
     assert res["E_regen"][-1] > 0
     released = (res["KE"][0] - res["KE"][-1]) + (res["PE"][0] - res["PE"][-1])
+    # no losses here: everything the stop releases reaches the wheels' motors (eq. 5.8);
+    # the 30 % regeneration efficiency of section 6.3.2 belongs to the powertrain
     assert res["E_regen"][-1] == pytest.approx(released, rel=1e-8)
-    # with eta_regen = 30 % (section 6.3.2) the battery would receive
-    assert 0.30 * res["E_regen"][-1] == pytest.approx(0.30 * released, rel=1e-8)
 
 
 def test_g2t_aerodynamic_drag_case():
@@ -74,5 +74,6 @@ def test_g2t_aerodynamic_drag_case():
     drag_end = res["P_drag"][-1] / v_end
     assert drag_end == pytest.approx(3 * 0.5 * 1.0 * 1.0 * 0.5 * v_end ** 2, rel=1e-6)   # 1/2 rho Cd A v^2 x 3
     assert drag_end == pytest.approx(2.8, rel=0.1)
-    assert (res["P_useful"] < res["P_mech"]).all() or res["P_mech"][0] == 0
+    assert (res["P_useful"][1:] < res["P_mech"][1:]).all()
+    assert res["P_mech"][-1] - res["P_useful"][-1] == pytest.approx(res["P_drag"][-1], rel=1e-9)
     assert np.diff(res["P_drag"]).min() >= 0                    # grows with speed

@@ -97,3 +97,21 @@ def test_jackknife_exit_status_and_partial_results(tmp_path):
     assert table["time"][-1] < 30 and abs(abs(table["beta1"][-1]) - 0.8) < 1e-9
     meta = json.loads(out.with_suffix(".meta.json").read_text())
     assert meta["completed"] is False and "jackknife" in meta["stop_message"]
+
+
+def test_unwritable_output_and_infinite_end_time(tmp_path):
+    (tmp_path / "taken").mkdir()
+    proc = gnt_sim("G1T", "--tau-r", "1", "--tau-l", "1", "--t-end", "1", "--dt-out", "0.5", "-o", tmp_path / "taken")
+    assert proc.returncode == 2 and "cannot write results" in proc.stderr and "Traceback" not in proc.stderr
+    proc = gnt_sim("G1T", "--tau-r", "1", "--tau-l", "1", "--t-end", "inf", "--dt-out", "0.5", "-o", tmp_path / "o.csv")
+    assert proc.returncode == 2 and "--t-end = inf: must be finite and > 0" in proc.stderr
+
+
+def test_input_that_turns_bad_mid_run_keeps_results(tmp_path):
+    out = tmp_path / "nan.csv"
+    proc = gnt_sim("G1T", "--tau-r", "np.where(t < 0.3, 1.0, np.nan)", "--tau-l", "1", "--t-end", "1",
+                   "--dt-out", "0.1", "-o", out, "--no-plots")
+    assert proc.returncode == 2
+    assert "tau_r0 = nan: must be finite" in proc.stderr and "Traceback" not in proc.stderr
+    table = read_csv(out)
+    assert 0.2 <= table["time"][-1] < 0.3 + 1e-9

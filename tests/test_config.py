@@ -97,9 +97,44 @@ def test_static_axle_loads_balance_the_weight():
     total = sum((s.m + 2 * s.m_w) * 9.81 for s in vehicle.segments)
     loads = static_axle_loads(vehicle)
     assert loads.sum() == pytest.approx(total, rel=1e-12)
-    # cart: CoM 0.3 m ahead on a 1.08 m drawbar hitched on the dolly's axle -> 0.3/1.08 of its body weight forward
+    # the sum telescopes; the cart alone checks a value: CoM 0.3 m ahead on a 1.08 m drawbar -> 0.3/1.08 forward
     cart = vehicle.segments[2]
     assert loads[2] == pytest.approx((cart.m * (1 - 0.3 / 1.08) + 2 * cart.m_w) * 9.81, rel=1e-12)
+
+
+def test_static_axle_loads_of_an_offset_chain_by_hand():
+    """Middle trailer with a != 0 and an off-axle hitch behind it: every hitch load by hand."""
+    raw = vehicle_dict(2, hitch_offsets=[0.3, 0.2])
+    raw["segment"][1].update(a=0.1, L=0.5)
+    raw["segment"][2].update(a=0.05, L=0.4, m=20.0)
+    loads = static_axle_loads(vehicle_from_dict(raw))
+    g = 9.81
+    F2 = 20.0 * g * 0.05 / 0.4                        # hitch load of trailer 2 (on trailer 1, 0.2 m behind its axle)
+    F1 = (16.0 * g * 0.1 - F2 * 0.2) / 0.5            # hitch load of trailer 1 (on the tractor)
+    expected = [17.0 * g + F1, 17.0 * g + F2 - F1, 21.0 * g - F2]
+    assert loads == pytest.approx(expected, rel=1e-12)
+    assert F2 * 0.2 > 0.1 * F1                        # the Lh term matters here
+
+
+def test_structural_errors_are_messages_not_tracebacks(tmp_path):
+    assert problems_of({"segment": [1, 2]}) == ["segment[0] = 1: must be a table ([[segment]])",
+                                               "segment[1] = 2: must be a table ([[segment]])"]
+    raw = vehicle_dict(1)
+    raw["environment"]["g"] = 0.0
+    assert problems_of(raw) == ["environment.g = 0: must be > 0"]
+    raw = vehicle_dict(2)
+    raw["initial"] = {"psi0": 0.0, "beta": [0.1]}
+    assert problems_of(raw) == ["initial.beta = [0.1]: must have 2 entries (one per joint), has 1"]
+
+
+def test_bad_heightmap_content_is_a_validation_error(tmp_path):
+    (tmp_path / "tiny.csv").write_text("y\\x,0,1,2\n0,0,0,0\n1,0,0,0\n2,0,0,0\n")
+    raw = vehicle_dict(1)
+    raw["terrain"]["heightmap"] = "tiny.csv"
+    with pytest.raises(ConfigError) as info:
+        vehicle_from_dict(raw, base_dir=tmp_path)
+    assert info.value.problems == ["terrain.heightmap = 'tiny.csv': x grid must be strictly increasing with "
+                                   ">= 4 points (has 3); y grid must be strictly increasing with >= 4 points (has 3)"]
 
 
 def test_missing_file_and_bad_toml(tmp_path):

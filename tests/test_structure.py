@@ -50,18 +50,64 @@ def test_reduced_mass_matrix_is_spd_and_projected(n, rng):
         assert np.abs(S.T @ M @ S - Mbar).max() < 1e-12 * np.abs(Mbar).max()
 
 
+def independent_axle_loads(vehicle) -> np.ndarray:
+    """Static axle loads from the force and moment balances solved as one linear system.
+
+    Unknowns R_0..R_N (axle reactions) and H_1..H_N (upward hitch force on trailer i).
+    Trailer i: R_i + H_i - W_i - H_{i+1} = 0 and, about its axle,
+    H_i L_i - m_i g a_i + H_{i+1} Lh_{i+1} = 0. Tractor: R_0 - W_0 - H_1 = 0.
+    """
+    segs, g = vehicle.segments, vehicle.environment.g
+    n = len(segs)
+    A = np.zeros((2 * n - 1, 2 * n - 1))
+    rhs = np.zeros(2 * n - 1)
+    R = lambda i: i                      # noqa: E731
+    H = lambda i: n - 1 + i              # noqa: E731  (i = 1..N)
+    for i, s in enumerate(segs):
+        A[i, R(i)] = 1.0
+        rhs[i] = (s.m + 2 * s.m_w) * g
+        if i > 0:
+            A[i, H(i)] = 1.0
+            A[n - 1 + i, H(i)] = s.L
+            rhs[n - 1 + i] = s.m * g * s.a
+        if i + 1 < n:
+            A[i, H(i + 1)] = -1.0
+            if i > 0:
+                A[n - 1 + i, H(i + 1)] = segs[i + 1].Lh
+    return np.linalg.solve(A, rhs)[:n]
+
+
+def varied_vehicle(n):
+    """Every segment different (a, b, r, L, Lh, masses), with drag, rolling resistance and slope."""
+    from conftest import vehicle_dict
+    from gnt_fmu.config import vehicle_from_dict
+
+    raw = vehicle_dict(n, mu_rr=[0.02, 0.03, 0.015][: n + 1], slope=(0.03, -0.02), Cd=1.0, A=0.5)
+    for i, seg in enumerate(raw["segment"]):
+        seg.update(a=[0.05, -0.04, 0.1][i], b=[0.24, 0.3, 0.2][i], r=[0.095, 0.12, 0.08][i],
+                   m=[16.0, 22.0, 9.0][i], I=[0.537, 0.9, 0.3][i], m_w=[0.5, 0.8, 0.3][i],
+                   I_w=[0.0023, 0.006, 0.001][i], Cd=[1.0, 0.6, 0.4][i], A=[0.5, 0.3, 0.2][i])
+        if i:
+            seg.update(L=[0.25, 0.5][i - 1], Lh=[0.2, -0.1][i - 1])
+    return vehicle_from_dict(raw)
+
+
 @pytest.fixture(scope="module")
 def symbolic_pairs():
     pytest.importorskip("sympy")
     from gnt_fmu.symbolic import SymbolicGNT
 
     pairs = []
-    for n, kwargs in ((0, {}), (1, {}), (1, {"hitch_offsets": [-0.1]}), (2, {"hitch_offsets": [0.0, 0.2]})):
-        vehicle = make_vehicle(n, mu_rr=0.02, slope=(0.03, -0.02), Cd=1.0, A=0.5, **kwargs)
+    vehicles = [make_vehicle(0, mu_rr=0.02, slope=(0.03, -0.02), Cd=1.0, A=0.5),
+                make_vehicle(1, mu_rr=0.02, slope=(0.03, -0.02), Cd=1.0, A=0.5, hitch_offsets=[0.0]),
+                varied_vehicle(1), varied_vehicle(2)]
+    for vehicle in vehicles:
         slope_cos = 1.0 / np.sqrt(1 + 0.03 ** 2 + 0.02 ** 2)
+        loads = independent_axle_loads(vehicle)
+        assert np.allclose(loads, static_axle_loads(vehicle), rtol=1e-12)
         sym = SymbolicGNT(vehicle.segments, g=vehicle.environment.g, rho_air=vehicle.environment.rho_air,
                           slope=vehicle.terrain.slope, mu_rr=vehicle.terrain.mu_rr,
-                          wheel_normal_loads=0.5 * static_axle_loads(vehicle) * slope_cos,
+                          wheel_normal_loads=0.5 * loads * slope_cos,
                           eps_drag=vehicle.options.v_eps_drag, eps_roll=vehicle.options.v_eps_roll)
         pairs.append((GNTModel(vehicle), sym))
     return pairs
