@@ -372,3 +372,43 @@ def preset_path(name: str) -> Path:
         names = sorted(p.stem for p in PRESET_DIR.glob("*.toml"))
         raise ConfigError([f"preset {name!r}: not found (available: {', '.join(names)})"])
     return path
+
+
+def vehicle_to_dict(vehicle: Vehicle) -> dict:
+    """The raw description of a vehicle (inverse of :func:`vehicle_from_dict`).
+
+    A height map is written as its path; ``vehicle_from_dict(vehicle_to_dict(v))``
+    gives an equal vehicle.
+    """
+    terrain = {"mu_rr": list(vehicle.terrain.mu_rr), "slope": list(vehicle.terrain.slope)}
+    if vehicle.terrain.heightmap is not None:
+        terrain["heightmap"] = str(vehicle.terrain.heightmap)
+    init = vehicle.initial
+    return {
+        "environment": {"g": vehicle.environment.g, "rho_air": vehicle.environment.rho_air},
+        "terrain": terrain,
+        "initial": {"x": init.x, "y": init.y, "psi": list(init.psi),
+                    "omega_r0": init.omega_r0, "omega_l0": init.omega_l0},
+        "model": {name: getattr(vehicle.options, name) for name in vehicle.options.__dataclass_fields__},
+        "segment": [{key: getattr(s, key) for key in SEGMENT_KEYS} for s in vehicle.segments],
+    }
+
+
+def set_key_path(raw: dict, path: str, value) -> None:
+    """Set ``raw`` at a key path such as ``segment[2].m`` or ``initial.psi[1]``."""
+    node = raw
+    parts = path.split(".")
+    for depth, part in enumerate(parts):
+        name, _, index = part.partition("[")
+        last = depth == len(parts) - 1
+        if index:
+            seq = node[name]
+            k = int(index.rstrip("]"))
+            if last:
+                seq[k] = value
+            else:
+                node = seq[k]
+        elif last:
+            node[name] = value
+        else:
+            node = node.setdefault(name, {})

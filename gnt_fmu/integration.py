@@ -115,3 +115,139 @@ def advance(model, x0: np.ndarray, t0: float, t1: float, inputs: Callable[[float
         t = np.append(t[keep], t_stop)
         x = np.vstack([x[keep], x_stop[None, :]])
     return Segment(t=t, x=x, jackknife=jackknife, n_rhs=sol.nfev)
+
+
+class Stepper:
+    """Error-controlled integration that continues across communication points.
+
+    An FMU's ``doStep`` calls :meth:`advance` once per communication step. The
+    inputs are held constant over a step (piecewise constant, as a master
+    delivers them). While they do not change, one DOP853 integration runs on
+    across communication points and the state at each point comes from its
+    dense output, so results do not depend on the communication step. When the
+    inputs change, the integrator restarts at the communication point (the
+    right thing at a discontinuity), keeping its last step size as the first
+    guess. :meth:`get_state` / :meth:`set_state` capture everything needed to
+    continue identically (JSON-ready lists and floats).
+    """
+
+    def __init__(self, model, x0: np.ndarray, t0: float, tolerances: Tolerances = Tolerances(),
+                 t_bound: float = np.inf):
+        if tolerances.method != "DOP853":
+            raise ValueError(f"method = {tolerances.method!r}: the FMU stepper uses DOP853")
+        self.model = model
+        self.tolerances = tolerances
+        self.t_bound = float(t_bound)
+        self.t = float(t0)
+        self.x = np.array(x0, dtype=float)
+        self.u: tuple | None = None
+        self.h_hint: float | None = None
+        self.n_rhs = 0
+        self._solver = None
+        self._dense = None
+        self._limit = model.vehicle.options.jackknife_limit
+
+    # ------------------------------------------------------------ internals
+    def _fun(self, t, x):
+        self.n_rhs += 1
+        return self.model.rhs(t, x, self._u_array)
+
+    def _start(self, u: tuple) -> None:
+        from scipy.integrate import DOP853
+
+        self.u = u
+        self._u_array = np.array(u)
+        tol = self.tolerances
+        first = min(self.h_hint, tol.max_step) if self.h_hint else None
+        self._solver = DOP853(self._fun, self.t, self.x, self.t_bound, rtol=tol.rtol, atol=tol.atol,
+                              max_step=tol.max_step, first_step=first)
+        self._dense = None
+
+    def _margin(self, x) -> float:
+        beta = self.model.joint_angles(x)
+        return self._limit - float(np.max(np.abs(beta))) if beta.size else 1.0
+
+    def _interpolate(self, t: float) -> np.ndarray:
+        solver = self._solver
+        if t == solver.t:
+            return solver.y.copy()
+        if self._dense is None:
+            self._dense = solver.dense_output()
+        return self._dense(t)
+
+    def _locate_jackknife(self) -> Jackknife:
+        from scipy.optimize import brentq
+
+        solver = self._solver
+        t_hit = brentq(lambda t: self._margin(self._interpolate(t)), solver.t_old, solver.t, xtol=1e-12)
+        x_hit = self._interpolate(t_hit)
+        beta = self.model.joint_angles(x_hit)
+        joint = int(np.argmax(np.abs(beta)))
+        self.t, self.x = t_hit, x_hit
+        return Jackknife(time=t_hit, joint=joint + 1, angle=float(beta[joint]), limit=self._limit)
+
+    # --------------------------------------------------------------- public
+    def advance(self, t_target: float, u) -> Jackknife | None:
+        """Integrate to ``t_target`` [s] with inputs ``u`` held constant.
+
+        Returns None, or the :class:`Jackknife` at which it stopped (the state
+        is then left at the jackknife). Raises ``RuntimeError`` if the
+        integrator fails.
+        """
+        u = tuple(float(v) for v in u)
+        if self._solver is None or u != self.u or self._solver.t < self.t:
+            self._start(u)
+        solver = self._solver
+        while solver.t < t_target:
+            message = solver.step()
+            self._dense = None
+            if solver.status == "failed":
+                raise RuntimeError(f"integration failed at t = {solver.t:.6g} s: {message}")
+            self.h_hint = solver.step_size
+            if self.model.n_segments > 1 and self._margin(solver.y) < 0:
+                jackknife = self._locate_jackknife()
+                if jackknife.time <= t_target:
+                    self._solver = None
+                    return jackknife
+                break                   # the jackknife lies beyond this communication point
+            if solver.status == "finished":
+                break
+        self.x = self._interpolate(min(t_target, solver.t))
+        self.t = float(t_target)
+        return None
+
+    def get_state(self) -> dict:
+        """Everything needed to continue identically, as JSON-ready values."""
+        state = {"t": self.t, "x": self.x.tolist(), "u": list(self.u) if self.u else None,
+                 "h_hint": self.h_hint, "n_rhs": self.n_rhs, "solver": None}
+        s = self._solver
+        if s is not None:
+            state["solver"] = {
+                "t": s.t, "y": s.y.tolist(), "f": s.f.tolist(), "h_abs": s.h_abs,
+                "h_previous": s.h_previous, "t_old": s.t_old, "status": s.status,
+                "y_old": None if s.y_old is None else s.y_old.tolist(),
+                "K_extended": s.K_extended.tolist(), "nfev": s.nfev,
+            }
+        return state
+
+    def set_state(self, state: dict) -> None:
+        """Restore a :meth:`get_state` snapshot (the model must be the same)."""
+        self.t = float(state["t"])
+        self.x = np.array(state["x"], dtype=float)
+        self.h_hint = state["h_hint"]
+        self.n_rhs = int(state["n_rhs"])
+        self._solver, self._dense = None, None
+        self.u = tuple(state["u"]) if state["u"] is not None else None
+        saved = state["solver"]
+        if saved is None:
+            return
+        self.x, t_now = np.array(saved["y"], dtype=float), self.t
+        self.t = float(saved["t"])
+        self._start(self.u)               # a fresh solver object at the saved step point ...
+        s = self._solver
+        s.t, s.y, s.f = float(saved["t"]), np.array(saved["y"]), np.array(saved["f"])
+        s.h_abs, s.h_previous, s.t_old = saved["h_abs"], saved["h_previous"], saved["t_old"]
+        s.status, s.nfev = saved["status"], saved["nfev"]
+        s.y_old = None if saved["y_old"] is None else np.array(saved["y_old"])
+        s.K_extended[...] = np.array(saved["K_extended"])   # ... with its stages (K is a view)
+        self.t, self.x = t_now, np.array(state["x"], dtype=float)

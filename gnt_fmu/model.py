@@ -34,8 +34,6 @@ from .terrain import HeightField
 
 INPUT_NAMES = ("tau_r0", "tau_l0", "tau_brake_r0", "tau_brake_l0", "slope_x", "slope_y")
 ENERGY_NAMES = ("E_mech", "E_regen", "E_drag", "E_roll", "E_brake", "E_grav")
-INPUT_UNITS = {"tau_r0": "N.m", "tau_l0": "N.m", "tau_brake_r0": "N.m", "tau_brake_l0": "N.m",
-               "slope_x": "1", "slope_y": "1"}
 
 
 class InputError(ValueError):

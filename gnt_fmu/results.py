@@ -12,16 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .variables import output_variables
-
-INPUT_DESCRIPTIONS = {
-    "tau_r0": "drive torque on the right tractor wheel",
-    "tau_l0": "drive torque on the left tractor wheel",
-    "tau_brake_r0": "friction-brake torque magnitude, right tractor wheel",
-    "tau_brake_l0": "friction-brake torque magnitude, left tractor wheel",
-    "slope_x": "extra terrain gradient dh/dx",
-    "slope_y": "extra terrain gradient dh/dy",
-}
+from .variables import INPUTS, output_variables
 
 
 def column_names(result) -> list[str]:
@@ -45,13 +36,10 @@ def write_metadata(result, path: str | Path, **run_info) -> Path:
     """Sidecar JSON: units and descriptions per column, plus ``run_info``."""
     path = Path(path)
     n_segments = sum(1 for name in result.columns if name.startswith("psi"))
-    described = output_variables(n_segments)
+    described = {**output_variables(n_segments), **{v.name: v for v in INPUTS}}
     columns = {"time": {"unit": "s", "description": "simulation time"}}
-    for name in result.columns:
-        unit, text = described[name]
-        columns[name] = {"unit": unit, "description": text}
-    for name in result.inputs:
-        columns[name] = {"unit": result.units[name], "description": INPUT_DESCRIPTIONS[name]}
+    for name in [*result.columns, *result.inputs]:
+        columns[name] = {"unit": described[name].unit, "description": described[name].description}
     meta = {
         "columns": columns,
         "completed": result.completed,

@@ -22,8 +22,8 @@ import numpy as np
 
 from .inputs import parse_signal
 from .integration import Jackknife, Tolerances, advance
-from .model import INPUT_NAMES, INPUT_UNITS, GNTModel, InputError
-from .variables import output_variables
+from .model import INPUT_NAMES, GNTModel, InputError
+from .variables import units_of
 
 Signal = Callable[[float], float] | float
 
@@ -123,8 +123,7 @@ def _tabulate(model, times, states, u_of_t, jackknife, stats) -> SimulationResul
     names = model.output_names()
     columns = {name: np.array([row[name] for row in rows]) for name in names}
     inputs = np.array([u_of_t(t) for t in times])
-    units = {name: unit for name, (unit, _) in output_variables(model.n_segments).items()}
-    units.update(INPUT_UNITS)
+    units = units_of(model.n_segments)
     return SimulationResult(time=times, columns=columns, units=units,
                             inputs={n: inputs[:, k] for k, n in enumerate(INPUT_NAMES)},
                             jackknife=jackknife, stats=stats)

@@ -1,46 +1,144 @@
-"""One table of every result/FMU output variable: unit and description.
+"""One table of every input, output and parameter: unit, description, bounds.
 
-The direct simulation's CSV columns, the plots' labels and (next) the FMU's
-model description are all generated from :func:`output_variables`.
+The direct simulation's CSV columns and metadata, the plots' labels, the FMU
+slave's variables and its model description (units, min/max, output
+dependencies) are all generated from this module.
+
+Parameter names follow the vehicle file's key paths (``segment[2].m``,
+``terrain.mu_rr[0]``, ``initial.psi[1]``), so a validation message such as
+``segment[2].m = -1: must be > 0`` names the FMU variable as well.
 """
 from __future__ import annotations
 
-_FIXED = {
-    "omega_r0": ("rad/s", "right tractor wheel spin rate"),
-    "omega_l0": ("rad/s", "left tractor wheel spin rate"),
-    "v0": ("m/s", "tractor forward speed (axle midpoint)"),
-    "w0": ("rad/s", "tractor yaw rate"),
-    "P_r0": ("W", "drive power into the right tractor wheel, tau_r0*omega_r0 (eq. 5.3)"),
-    "P_l0": ("W", "drive power into the left tractor wheel, tau_l0*omega_l0 (eq. 5.3)"),
-    "P_mech": ("W", "total drive power P_r0 + P_l0 (eq. 5.5); negative when regenerating"),
-    "P_input": ("W", "power delivered by the actuators, sum of max(P_i, 0)"),
-    "P_regen": ("W", "regenerative power, -sum of min(P_i, 0) (integrand of eq. 5.8)"),
-    "P_drag": ("W", "power dissipated by aerodynamic drag (>= 0)"),
-    "P_roll": ("W", "power dissipated by rolling resistance (>= 0)"),
-    "P_grav": ("W", "power spent against gravity, dPE/dt (negative downhill)"),
-    "P_brake": ("W", "power dissipated by the friction brakes (>= 0)"),
-    "P_useful": ("W", "P_mech - P_drag - P_roll - P_grav - P_brake = dKE/dt (eq. 5.9)"),
-    "eta": ("1", "instantaneous efficiency P_useful/P_input (eq. 5.10); 0 when P_input ~ 0"),
-    "E_mech": ("J", "net drive work, integral of P_mech"),
-    "E_regen": ("J", "regenerative energy, eq. 5.8"),
-    "E_drag": ("J", "energy dissipated by drag"),
-    "E_roll": ("J", "energy dissipated by rolling resistance"),
-    "E_brake": ("J", "energy dissipated by the friction brakes"),
-    "E_grav": ("J", "work done against gravity (= change of PE at a fixed height field)"),
-    "KE": ("J", "kinetic energy of bodies and wheels"),
-    "PE": ("J", "gravitational potential energy, sum of m g h"),
-}
+from dataclasses import dataclass
+
+from .model import INPUT_NAMES
 
 
-def output_variables(n_segments: int) -> dict[str, tuple[str, str]]:
-    """Name -> (unit, description) for a vehicle with ``n_segments`` = N + 1 bodies, in output order."""
+@dataclass(frozen=True)
+class Variable:
+    """A scalar variable: SI unit (FMI spelling), description, physical bounds.
+
+    ``depends_on`` (outputs only): the inputs with direct feedthrough, for the
+    model description's output dependencies; pose, speeds and energies are
+    states and depend on no input directly.
+    """
+
+    name: str
+    unit: str
+    description: str
+    min: float | None = None
+    max: float | None = None
+    depends_on: tuple[str, ...] = ()
+
+
+_TORQUES = ("tau_r0", "tau_l0")
+_BRAKES = ("tau_brake_r0", "tau_brake_l0")
+_SLOPES = ("slope_x", "slope_y")
+
+INPUTS = (
+    Variable("tau_r0", "N.m", "drive torque on the right tractor wheel (positive drives forward)"),
+    Variable("tau_l0", "N.m", "drive torque on the left tractor wheel (positive drives forward)"),
+    Variable("tau_brake_r0", "N.m", "friction-brake torque magnitude, right tractor wheel", min=0.0),
+    Variable("tau_brake_l0", "N.m", "friction-brake torque magnitude, left tractor wheel", min=0.0),
+    Variable("slope_x", "1", "extra terrain gradient dh/dx, added to the vehicle's height field"),
+    Variable("slope_y", "1", "extra terrain gradient dh/dy, added to the vehicle's height field"),
+)
+assert tuple(v.name for v in INPUTS) == INPUT_NAMES
+
+_FIXED_OUTPUTS = (
+    Variable("omega_r0", "rad/s", "right tractor wheel spin rate"),
+    Variable("omega_l0", "rad/s", "left tractor wheel spin rate"),
+    Variable("v0", "m/s", "tractor forward speed (axle midpoint)"),
+    Variable("w0", "rad/s", "tractor yaw rate"),
+    Variable("P_r0", "W", "drive power into the right tractor wheel, tau_r0*omega_r0 (eq. 5.3)",
+             depends_on=("tau_r0",)),
+    Variable("P_l0", "W", "drive power into the left tractor wheel, tau_l0*omega_l0 (eq. 5.3)",
+             depends_on=("tau_l0",)),
+    Variable("P_mech", "W", "total drive power P_r0 + P_l0 (eq. 5.5); negative when regenerating",
+             depends_on=_TORQUES),
+    Variable("P_input", "W", "power delivered by the actuators, sum of max(P_i, 0)", min=0.0,
+             depends_on=_TORQUES),
+    Variable("P_regen", "W", "regenerative power, -sum of min(P_i, 0) (integrand of eq. 5.8)", min=0.0,
+             depends_on=_TORQUES),
+    Variable("P_drag", "W", "power dissipated by aerodynamic drag (>= 0)", min=0.0),
+    Variable("P_roll", "W", "power dissipated by rolling resistance (>= 0)", min=0.0, depends_on=_SLOPES),
+    Variable("P_grav", "W", "power spent against gravity, dPE/dt (negative downhill)", depends_on=_SLOPES),
+    Variable("P_brake", "W", "power dissipated by the friction brakes (>= 0)", min=0.0, depends_on=_BRAKES),
+    Variable("P_useful", "W", "P_mech - P_drag - P_roll - P_grav - P_brake = dKE/dt (eq. 5.9)",
+             depends_on=INPUT_NAMES),
+    Variable("eta", "1", "instantaneous efficiency P_useful/P_input (eq. 5.10); 0 when P_input ~ 0",
+             depends_on=INPUT_NAMES),
+    Variable("E_mech", "J", "net drive work, integral of P_mech"),
+    Variable("E_regen", "J", "regenerative energy, eq. 5.8", min=0.0),
+    Variable("E_drag", "J", "energy dissipated by drag", min=0.0),
+    Variable("E_roll", "J", "energy dissipated by rolling resistance", min=0.0),
+    Variable("E_brake", "J", "energy dissipated by the friction brakes", min=0.0),
+    Variable("E_grav", "J", "work done against gravity (= change of PE at a fixed height field)"),
+    Variable("KE", "J", "kinetic energy of bodies and wheels", min=0.0),
+    Variable("PE", "J", "gravitational potential energy, sum of m g h", depends_on=_SLOPES),
+)
+
+
+def output_variables(n_segments: int) -> dict[str, Variable]:
+    """Outputs of a vehicle with ``n_segments`` = N + 1 bodies, in output order."""
     table = {}
     for i in range(n_segments):
         what = "tractor" if i == 0 else f"trailer {i}"
-        table[f"x{i}"] = ("m", f"x of the {what} axle midpoint")
-        table[f"y{i}"] = ("m", f"y of the {what} axle midpoint")
-        table[f"psi{i}"] = ("rad", f"heading of the {what}")
+        table[f"x{i}"] = Variable(f"x{i}", "m", f"x of the {what} axle midpoint")
+        table[f"y{i}"] = Variable(f"y{i}", "m", f"y of the {what} axle midpoint")
+        table[f"psi{i}"] = Variable(f"psi{i}", "rad", f"heading of the {what}")
     for i in range(1, n_segments):
-        table[f"beta{i}"] = ("rad", f"joint angle psi{i - 1} - psi{i}")
-    table.update(_FIXED)
+        table[f"beta{i}"] = Variable(f"beta{i}", "rad", f"joint angle psi{i - 1} - psi{i}")
+    table.update((v.name, v) for v in _FIXED_OUTPUTS)
     return table
+
+
+_SEGMENT_PARAMETERS = (
+    ("a", "m", "CoM ahead of the axle midpoint", None),
+    ("b", "m", "half track (axle midpoint to wheel centre)", 0.0),
+    ("r", "m", "wheel radius", 0.0),
+    ("m", "kg", "body mass without the wheels", 0.0),
+    ("I", "kg.m2", "body yaw inertia about its CoM (wheel yaw inertia included)", 0.0),
+    ("m_w", "kg", "mass of one wheel", 0.0),
+    ("I_w", "kg.m2", "spin inertia of one wheel", 0.0),
+    ("Cd", "1", "aerodynamic drag coefficient", 0.0),
+    ("A", "m2", "frontal area", 0.0),
+)
+
+
+def parameter_variables(n_segments: int) -> list[Variable]:
+    """Tunable-at-initialization parameters (masses, inertias, friction, drag, terrain,
+    initial state, numerics); the number of trailers and the hitch geometry
+    (L, Lh) and a height map are structural and fixed at build time."""
+    params = []
+    for i in range(n_segments):
+        what = "tractor" if i == 0 else f"trailer {i}"
+        for key, unit, text, lower in _SEGMENT_PARAMETERS:
+            params.append(Variable(f"segment[{i}].{key}", unit, f"{what}: {text}", min=lower))
+    params += [Variable("environment.g", "m/s2", "gravitational acceleration", min=0.0),
+               Variable("environment.rho_air", "kg/m3", "air density", min=0.0)]
+    params += [Variable(f"terrain.mu_rr[{i}]", "1", f"rolling-resistance coefficient of segment {i}", min=0.0)
+               for i in range(n_segments)]
+    params += [Variable("terrain.slope[0]", "1", "constant terrain gradient dh/dx of the vehicle file"),
+               Variable("terrain.slope[1]", "1", "constant terrain gradient dh/dy of the vehicle file")]
+    params += [Variable("initial.x", "m", "initial x of the tractor axle midpoint"),
+               Variable("initial.y", "m", "initial y of the tractor axle midpoint")]
+    params += [Variable(f"initial.psi[{i}]", "rad", f"initial heading of segment {i}") for i in range(n_segments)]
+    params += [Variable("initial.omega_r0", "rad/s", "initial right tractor wheel spin rate"),
+               Variable("initial.omega_l0", "rad/s", "initial left tractor wheel spin rate")]
+    params += [Variable("model.jackknife_limit", "rad", "the run stops when any |beta_i| exceeds it", min=0.0),
+               Variable("model.v_eps_roll", "m/s", "width of the smooth sign of rolling resistance", min=0.0),
+               Variable("model.omega_eps_brake", "rad/s", "width of the smooth sign of the brakes", min=0.0),
+               Variable("model.v_eps_drag", "m/s", "epsilon of eq. 4.62 in the drag speed", min=0.0)]
+    params += [Variable("integrator.rtol", "1", "relative tolerance of the DOP853 integration "
+                        "(replaced by the master's tolerance when it gives one)", min=0.0, max=1.0),
+               Variable("integrator.atol", "1", "absolute tolerance of the DOP853 integration", min=0.0)]
+    return params
+
+
+def units_of(n_segments: int) -> dict[str, str]:
+    """Unit of every input and output by name."""
+    units = {v.name: v.unit for v in INPUTS}
+    units.update((name, v.unit) for name, v in output_variables(n_segments).items())
+    return units
