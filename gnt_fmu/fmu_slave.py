@@ -236,8 +236,9 @@ class GNTVehicleSlave(Fmi2Slave):
             self._report(ERROR, f"parameter integrator.*: {exc}")
             return False
         self._model = GNTModel(vehicle)
-        self._stepper = Stepper(self._model, self._model.initial_state(), self._start_time, tolerances,
-                                t_bound=self._stop_time)
+        # no t_bound at the stop time: a master may step past it, and the first step after a
+        # restart must not be clipped by it
+        self._stepper = Stepper(self._model, self._model.initial_state(), self._start_time, tolerances)
         self._outputs_dirty = True
         return True
 

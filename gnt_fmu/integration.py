@@ -48,11 +48,12 @@ class Jackknife:
     joint: int
     angle: float
     limit: float
+    state: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def message(self) -> str:
         return (f"jackknife at t = {self.time:.6g} s: |beta{self.joint}| = {abs(self.angle):.6g} rad "
-                f"({np.degrees(self.angle):.4g} deg) exceeds the limit {self.limit:.6g} rad")
+                f"({np.degrees(self.angle):.4g} deg) reached the limit {self.limit:.6g} rad")
 
 
 @dataclass
@@ -145,6 +146,7 @@ class Stepper:
         self.n_rhs = 0
         self._solver = None
         self._dense = None
+        self._pending: Jackknife | None = None    # found inside the current solver step, ahead of t
         self._limit = model.vehicle.options.jackknife_limit
 
     # ------------------------------------------------------------ internals
@@ -157,6 +159,7 @@ class Stepper:
 
         self.u = u
         self._u_array = np.array(u)
+        self._pending = None
         tol = self.tolerances
         first = min(self.h_hint, tol.max_step) if self.h_hint else None
         self._solver = DOP853(self._fun, self.t, self.x, self.t_bound, rtol=tol.rtol, atol=tol.atol,
@@ -183,8 +186,7 @@ class Stepper:
         x_hit = self._interpolate(t_hit)
         beta = self.model.joint_angles(x_hit)
         joint = int(np.argmax(np.abs(beta)))
-        self.t, self.x = t_hit, x_hit
-        return Jackknife(time=t_hit, joint=joint + 1, angle=float(beta[joint]), limit=self._limit)
+        return Jackknife(time=t_hit, joint=joint + 1, angle=float(beta[joint]), limit=self._limit, state=x_hit)
 
     # --------------------------------------------------------------- public
     def advance(self, t_target: float, u) -> Jackknife | None:
@@ -198,28 +200,33 @@ class Stepper:
         if self._solver is None or u != self.u or self._solver.t < self.t:
             self._start(u)
         solver = self._solver
-        while solver.t < t_target:
-            message = solver.step()
-            self._dense = None
-            if solver.status == "failed":
-                raise RuntimeError(f"integration failed at t = {solver.t:.6g} s: {message}")
-            self.h_hint = solver.step_size
-            if self.model.n_segments > 1 and self._margin(solver.y) < 0:
-                jackknife = self._locate_jackknife()
-                if jackknife.time <= t_target:
-                    self._solver = None
-                    return jackknife
-                break                   # the jackknife lies beyond this communication point
-            if solver.status == "finished":
-                break
-        self.x = self._interpolate(min(t_target, solver.t))
+        if self._pending is None:
+            while solver.t < t_target:
+                message = solver.step()
+                self._dense = None
+                if solver.status == "failed":
+                    raise RuntimeError(f"integration failed at t = {solver.t:.6g} s: {message}")
+                self.h_hint = solver.step_size
+                if self.model.n_segments > 1 and self._margin(solver.y) < 0:
+                    self._pending = self._locate_jackknife()
+                    break
+        if self._pending is not None and self._pending.time <= t_target:
+            jackknife, self._pending = self._pending, None
+            self.t, self.x = jackknife.time, jackknife.state
+            self._solver = None
+            return jackknife
+        self.x = self._interpolate(t_target)
         self.t = float(t_target)
         return None
 
     def get_state(self) -> dict:
         """Everything needed to continue identically, as JSON-ready values."""
         state = {"t": self.t, "x": self.x.tolist(), "u": list(self.u) if self.u else None,
-                 "h_hint": self.h_hint, "n_rhs": self.n_rhs, "solver": None}
+                 "h_hint": self.h_hint, "n_rhs": self.n_rhs, "solver": None, "pending": None}
+        if self._pending is not None:
+            p = self._pending
+            state["pending"] = {"time": p.time, "joint": p.joint, "angle": p.angle, "limit": p.limit,
+                                "state": p.state.tolist()}
         s = self._solver
         if s is not None:
             state["solver"] = {
@@ -251,3 +258,7 @@ class Stepper:
         s.y_old = None if saved["y_old"] is None else np.array(saved["y_old"])
         s.K_extended[...] = np.array(saved["K_extended"])   # ... with its stages (K is a view)
         self.t, self.x = t_now, np.array(state["x"], dtype=float)
+        pending = state.get("pending")
+        if pending is not None:
+            self._pending = Jackknife(time=pending["time"], joint=pending["joint"], angle=pending["angle"],
+                                      limit=pending["limit"], state=np.array(pending["state"]))

@@ -76,6 +76,8 @@ typedef struct {
 
 static Wrapper W;
 static int python_started_here = 0;
+static int live_instances = 0;
+static int any_dead = 0;                /* a wrapper instance failed fatally: never unload it */
 static char load_error[MSG_MAX];
 
 /* ----------------------------------------------------------------- instance */
@@ -247,8 +249,18 @@ static int load_wrapper(void) {
     LOAD_W(SerializeFMUstate, "fmi2SerializeFMUstate") LOAD_W(DeSerializeFMUstate, "fmi2DeSerializeFMUstate")
     LOAD_W(DoStep, "fmi2DoStep")
     W.finalizePythonInterpreter = (void (*)(void))dlsym(W.handle, "finalizePythonInterpreter");
-    atexit(at_exit);                        /* registered after the wrapper: runs before its destructors */
+    if (python_started_here) atexit(at_exit);   /* registered after the wrapper: runs before its destructors */
     return 1;
+}
+
+/* In a Python host, unload the wrapper with the last instance, as a stock pythonfmu FMU is
+   unloaded by its host: a master that loads FMUs again and again must not collect copies. An
+   interpreter this shim started stays, with its wrapper, for the life of the process (numpy
+   cannot be imported again after Py_Finalize). */
+static void release_wrapper(void) {
+    if (live_instances > 0 || python_started_here || any_dead || W.handle == NULL) return;
+    dlclose(W.handle);
+    memset(&W, 0, sizeof W);
 }
 
 /* resourceLocation "file:///a/b/resources" (or a plain path) -> "/a/b/resources" */
@@ -276,6 +288,7 @@ static void resource_dir(fmi2String location, char *out, size_t size) {
 static fmi2Status checked(Instance *inst, fmi2Status status) {
     if (status == fmi2Fatal) {
         inst->dead = fmi2True;
+        any_dead = 1;
         report(&inst->user, inst->instance_name, fmi2Error,
                "the Python slave failed fatally; this instance cannot be used any more (free it)");
         return fmi2Error;
@@ -323,8 +336,10 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
                "(see the messages above; numpy and scipy must be importable by %s)", "the FMU's Python");
         free(inst->instance_name);
         free(inst);
+        release_wrapper();
         return NULL;
     }
+    live_instances++;
     return inst;
 }
 
@@ -334,6 +349,8 @@ void fmi2FreeInstance(fmi2Component c) {
     if (!inst->dead && inst->inner) W.FreeInstance(inst->inner);
     free(inst->instance_name);
     free(inst);
+    live_instances--;
+    release_wrapper();
 }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t n, const fmi2String categories[]) {

@@ -1,0 +1,252 @@
+"""GNTVehicle.fmu as importers use it: validation, FMPy, a hand-written FMU2Slave loop,
+step-size independence, state save/restore and reset, bad input, two FMUs in one process."""
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy.fmi1 import FMICallException
+
+from fmu_helpers import LoggedFMU, relative_difference, step_torques
+from gnt_fmu import load_vehicle
+from gnt_fmu.simulation import simulate
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory):
+    """G1T and G2T FMUs built with the contract command."""
+    built = {}
+    for preset in ("G1T", "G2T"):
+        out = tmp_path_factory.mktemp(preset)
+        proc = subprocess.run([sys.executable, "-m", "gnt_fmu.fmu_cli", "build", preset, "-o", str(out)],
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        built[preset] = out / "GNTVehicle.fmu"
+        assert built[preset].is_file()
+    return built
+
+
+@pytest.fixture
+def g1t(fmus):
+    fmu = LoggedFMU(fmus["G1T"])
+    yield fmu
+    fmu.close()
+
+
+def test_fmpy_validation_finds_no_problem(fmus):
+    from fmpy.validation import validate_fmu
+
+    for path in fmus.values():
+        assert validate_fmu(str(path)) == []
+
+
+def test_model_description_units_dependencies_and_structure(fmus):
+    with zipfile.ZipFile(fmus["G2T"]) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+        names = z.namelist()
+    scalars = root.find("ModelVariables").findall("ScalarVariable")
+    index = {sv.get("name"): k + 1 for k, sv in enumerate(scalars)}
+    units = {u.get("name") for u in root.find("UnitDefinitions")}
+    for sv in scalars:
+        real = sv.find("Real")
+        if real is not None:
+            assert real.get("unit") in units, sv.get("name")
+            assert sv.get("description"), sv.get("name")
+    by_name = {sv.get("name"): sv for sv in scalars}
+    assert by_name["tau_r0"].find("Real").get("unit") == "N.m"
+    assert by_name["tau_brake_r0"].find("Real").get("min") == "0.0"
+    assert by_name["omega_r0"].find("Real").get("unit") == "rad/s"
+    assert by_name["segment[2].m"].get("causality") == "parameter"
+    assert by_name["segment[2].m"].find("Real").get("start") == "16"
+    assert "segment[2].L" not in by_name and "segment[2].Lh" not in by_name     # structural
+    for name in ("x2", "y2", "psi2", "beta2", "E_mech", "E_regen", "KE", "PE", "P_drag"):
+        assert name in by_name
+    deps = {int(u.get("index")): u.get("dependencies") for u in root.find("ModelStructure/Outputs")}
+    assert deps[index["omega_r0"]] == "" and deps[index["x0"]] == "" and deps[index["KE"]] == ""
+    assert deps[index["P_r0"]] == str(index["tau_r0"])
+    assert deps[index["P_brake"]].split() == [str(index["tau_brake_r0"]), str(index["tau_brake_l0"])]
+    initial = [int(u.get("index")) for u in root.find("ModelStructure/InitialUnknowns")]
+    assert initial == sorted(deps)
+    assert root.find("DefaultExperiment").get("stopTime") == "10.0"
+    cosim = root.find("CoSimulation").attrib
+    assert cosim["canGetAndSetFMUstate"] == "true" and cosim["canSerializeFMUstate"] == "true"
+    assert "binaries/linux64/GNTVehicle.so" in names and "binaries/linux64/GNTVehicle_pythonfmu.so" in names
+    assert "documentation/index.html" in names and "resources/gnt_fmu_python.txt" in names
+
+
+def test_unique_module_names_per_variant(fmus):
+    modules = []
+    for path in fmus.values():
+        with zipfile.ZipFile(path) as z:
+            modules.append(z.read("resources/slavemodule.txt").decode())
+            packages = {n.split("/")[1] for n in z.namelist() if n.startswith("resources/gnt_fmu_") and n.count("/") > 1}
+        assert len(packages) == 1 and packages.pop().endswith(modules[-1][-12:])
+    assert modules[0] != modules[1] and all(m.startswith("gnt_vehicle_") for m in modules)
+
+
+def test_simulate_fmu_equals_direct_simulation(fmus):
+    from fmpy import simulate_fmu
+
+    times = np.array([0.0, 2.0, 2.0, 5.0, 5.0, 10.0])
+    tau_r = np.array([0.3, 0.3, 0.35, 0.35, 0.1, 0.1])
+    tau_l = np.array([0.3, 0.3, 0.3, 0.3, 0.15, 0.15])
+    signals = np.array(list(zip(times, tau_r, tau_l)), dtype=[("time", float), ("tau_r0", float), ("tau_l0", float)])
+    res = simulate_fmu(str(fmus["G1T"]), stop_time=10.0, output_interval=0.01, input=signals)
+    direct = simulate(load_vehicle("G1T"), lambda t: step_torques(t)[0], lambda t: step_torques(t)[1],
+                      t_end=10.0, dt_out=0.5)
+    for name in ("x0", "y0", "psi0", "x1", "y1", "omega_r0", "omega_l0", "E_mech", "KE"):
+        assert res[name][-1] == pytest.approx(direct[name][-1], rel=1e-6, abs=1e-9), name
+
+
+def test_step_size_independence(fmus):
+    """Piecewise-constant torques: every output at t = 10 s with 1 ms and 50 ms steps to 1e-6."""
+    results = {}
+    for h in (0.001, 0.05):
+        fmu = LoggedFMU(fmus["G1T"])
+        fmu.initialize()
+        results[h] = fmu.run(10.0, h, step_torques)
+        fmu.close()
+    assert relative_difference(results[0.001], results[0.05], results[0.05]) < 1e-6
+    assert results[0.05]["psi0"] != 0.0 and results[0.05]["E_mech"] > 0.1
+
+
+def test_hand_loop_equals_direct_simulation(g1t):
+    g1t.initialize()
+    out = g1t.run(10.0, 0.01, step_torques)
+    direct = simulate(load_vehicle("G1T"), lambda t: step_torques(t)[0], lambda t: step_torques(t)[1],
+                      t_end=10.0, dt_out=1.0)
+    for name in g1t.outputs:
+        assert out[name] == pytest.approx(direct[name][-1], rel=1e-6, abs=1e-9), name
+
+
+def test_state_save_restore_gives_identical_outputs(g1t):
+    g1t.initialize()
+    g1t.run(3.0, 0.01, step_torques)
+    state = g1t.fmu.getFMUstate()
+    first = g1t.run(6.0, 0.01, step_torques, t0=3.0)
+    g1t.fmu.setFMUstate(state)
+    again = g1t.run(6.0, 0.01, step_torques, t0=3.0)
+    assert first == again
+    # serialized into bytes and restored into a fresh instance of the same FMU
+    g1t.fmu.setFMUstate(state)
+    blob = g1t.fmu.serializeFMUstate(state)
+    g1t.fmu.freeFMUstate(state)
+    fresh = LoggedFMU(g1t.path, instance_name="fresh")
+    fresh.initialize()
+    restored = fresh.fmu.deSerializeFMUstate(blob)
+    fresh.fmu.setFMUstate(restored)
+    assert fresh.run(6.0, 0.01, step_torques, t0=3.0) == first
+    fresh.close()
+
+
+def test_reset_returns_to_start_values(g1t):
+    g1t.initialize()
+    start = g1t.get(["segment[1].m", "x1", "omega_r0"])
+    g1t.fmu.reset()
+    g1t.initialize(parameters={"segment[1].m": 30.0})
+    g1t.run(2.0, 0.05, step_torques)
+    assert g1t.get(["omega_r0"])["omega_r0"] > 1.0
+    g1t.fmu.reset()
+    assert g1t.get(["segment[1].m"])["segment[1].m"] == 16.0
+    g1t.initialize()
+    after = g1t.get(["segment[1].m", "x1", "omega_r0"])
+    assert after == start == {"segment[1].m": 16.0, "x1": -0.45, "omega_r0": 0.0}
+
+
+def test_parameter_changes_the_dynamics(g1t):
+    g1t.initialize(parameters={"segment[1].m": 48.0, "terrain.mu_rr[0]": 0.0})
+    heavy = g1t.run(5.0, 0.05, lambda t: (0.3, 0.3))
+    direct = simulate(_heavier(load_vehicle("G1T")), 0.3, 0.3, t_end=5.0, dt_out=1.0)
+    assert heavy["v0"] == pytest.approx(direct["v0"][-1], rel=1e-7)
+
+
+def _heavier(vehicle):
+    from dataclasses import replace
+
+    segments = list(vehicle.segments)
+    segments[1] = replace(segments[1], m=48.0)
+    return replace(vehicle, segments=tuple(segments))
+
+
+def test_two_fmus_in_one_process_are_independent(fmus):
+    a, b = LoggedFMU(fmus["G1T"], "a"), LoggedFMU(fmus["G2T"], "b")
+    a2 = LoggedFMU(fmus["G1T"], "a2")
+    for fmu in (a, b, a2):
+        fmu.initialize()
+    for k in range(200):
+        t = 0.02 * k
+        for fmu, torque in ((a, (0.3, 0.32)), (b, (0.3, 0.32)), (a2, (0.5, 0.5))):
+            fmu.set_inputs(tau_r0=torque[0], tau_l0=torque[1])
+            fmu.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=0.02)
+    for fmu, preset, torque in ((a, "G1T", (0.3, 0.32)), (b, "G2T", (0.3, 0.32)), (a2, "G1T", (0.5, 0.5))):
+        direct = simulate(load_vehicle(preset), *torque, t_end=4.0, dt_out=1.0)
+        assert fmu.get(["x0"])["x0"] == pytest.approx(direct["x0"][-1], rel=1e-6)
+        assert fmu.get(["y0"])["y0"] == pytest.approx(direct["y0"][-1], rel=1e-6, abs=1e-9)
+    assert "x2" in b.outputs and "x2" not in a.outputs
+    for fmu in (a, b, a2):
+        fmu.close()
+
+
+# ------------------------------------------------------------------ bad input
+def status_of(call):
+    with pytest.raises(FMICallException) as info:
+        call()
+    return info.value.status
+
+
+@pytest.mark.parametrize("inputs, message", [
+    ({"tau_r0": math.nan}, "input tau_r0 = nan: must be finite"),
+    ({"tau_l0": math.inf}, "input tau_l0 = inf: must be finite"),
+    ({"tau_brake_r0": -1.0}, "input tau_brake_r0 = -1 N.m: must be >= 0"),
+])
+def test_bad_inputs_return_error_with_message_even_with_logging_off(g1t, inputs, message):
+    g1t.initialize()
+    g1t.run(1.0, 0.1, lambda t: (0.3, 0.3))
+    before = g1t.get(["x0", "time"])
+    g1t.set_inputs(**inputs)
+    assert status_of(lambda: g1t.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.1)) == 3
+    assert any(message in m for m in g1t.errors()), g1t.messages
+    assert g1t.get(["x0", "time"]) == before              # the step was not taken
+    g1t.set_inputs(tau_r0=0.3, tau_l0=0.3, tau_brake_r0=0.0)  # good input again: it goes on
+    g1t.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.1)
+    assert g1t.get(["time"])["time"] == pytest.approx(1.1)
+
+
+def test_impossible_parameter_fails_initialization(g1t):
+    g1t.fmu.setupExperiment(startTime=0.0)
+    g1t.fmu.enterInitializationMode()
+    g1t.fmu.setReal([g1t.vr["segment[1].m"]], [-1.0])
+    assert status_of(g1t.fmu.exitInitializationMode) == 3
+    assert any("segment[1].m = -1: must be > 0" in m for m in g1t.errors()), g1t.messages
+    assert status_of(lambda: g1t.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.1)) == 3
+
+
+def test_fixed_parameter_cannot_change_while_stepping(g1t):
+    g1t.initialize()
+    assert status_of(lambda: g1t.fmu.setReal([g1t.vr["segment[0].m"]], [20.0])) == 3
+    assert any("segment[0].m: a fixed parameter can only be set before" in m for m in g1t.errors())
+
+
+def test_jackknife_returns_discard_and_reports_time_joint_angle(g1t):
+    g1t.initialize(parameters={"initial.psi[1]": 0.05, "initial.omega_r0": -10.0, "initial.omega_l0": -10.0,
+                               "model.jackknife_limit": 0.8})
+    status = None
+    for k in range(1000):
+        g1t.set_inputs(tau_r0=-0.2, tau_l0=-0.2)
+        try:
+            g1t.fmu.doStep(currentCommunicationPoint=0.1 * k, communicationStepSize=0.1)
+        except FMICallException as exc:
+            status = exc.status
+            break
+    assert status == 2
+    assert any("jackknife at t = " in m and "|beta1| = 0.8 rad" in m for s, _, m in g1t.messages if s == 2)
+    assert g1t.fmu.getBooleanStatus(3) == 1              # fmi2Terminated
+    t_last = g1t.fmu.getRealStatus(2)                    # fmi2LastSuccessfulTime
+    assert 0.1 * k <= t_last < 0.1 * (k + 1)
+    assert abs(abs(g1t.get(["beta1"])["beta1"]) - 0.8) < 1e-9
+
