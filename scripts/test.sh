@@ -3,4 +3,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+bash scripts/setup-hosts.sh        # the Rust FMI host of the non-Python-host tests
 exec .venv/bin/python -m pytest "$@"
