@@ -10,7 +10,14 @@
    (b) faster variants that insert the parameter values before deriving, with
        the projection at run time or done symbolically before lambdify.
 
-Run:  python examples/benchmark.py  [--quick]
+4. The same G3T vehicle for 60 s through GNTVehicle.fmu in FMPy (a hand-written
+   FMU2Slave loop: setReal, doStep, getReal of every output) at 10 ms and 1 ms
+   communication steps, against the direct simulation sampling every output at
+   the same interval, in the same run. Constant torques, so that the FMU's
+   integrator runs on across communication points as the direct one does; one
+   more line shows inputs that change at every step.
+
+Run:  python examples/benchmark.py  [--quick] [--skip-symbolic]
 Machines here are shared and noisy: compare ratios from one run. Integration
 times are the best of 3 runs (both models); a derivation is timed once.
 """
@@ -117,6 +124,7 @@ def run_symbolic(n, full_space: bool, symbolic_parameters: bool = False):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="fewer repetitions")
+    parser.add_argument("--skip-symbolic", action="store_true", help="skip part 3 (sympy)")
     args = parser.parse_args(argv)
     repeat = 200 if args.quick else 1000
 
@@ -130,6 +138,12 @@ def main(argv=None):
     print(f"   O(N) model: wall {wall:.3f} s, real-time factor {T_END / wall:.0f}x, {nfev} RHS calls, "
           f"max state error vs rtol 1e-12 reference {err_num:.2e}")
 
+    if not args.skip_symbolic:
+        symbolic_section(tol)
+    fmu_section()
+
+
+def symbolic_section(tol):
     print("\n3. symbolic approach (sympy derivation + lambdify), same scenario and tolerance, N <= 3")
     cases = (("(a) as in the text: symbolic parameters (6.5.2), full-space M, C, S, Sdot, Q "
               "projected each call (eq. 4.81-4.83)", True, True),
@@ -147,6 +161,69 @@ def main(argv=None):
             print(f"   {n:>3} {derive:10.2f} {integrate:13.2f} {integrate / nfev_s * 1e6:8.0f} {total:9.2f} "
                   f"{wall:8.3f} {total / wall:7.0f}x {integrate / wall:15.1f}x "
                   f"{np.abs(state - x_ref).max():8.1e} {np.abs(x_num - x_ref).max():8.1e}")
+
+
+FMU_TORQUES = (2.0, 1.9)          # N m, constant: right, left
+
+
+def fmu_run(fmu_path, step, torques=lambda t: FMU_TORQUES):
+    """60 s through the FMU with FMPy's low-level API; returns (wall time, final outputs)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(fmu_path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outputs = [vr[v.name] for v in md.modelVariables if v.causality == "output"]
+    inputs = [vr["tau_r0"], vr["tau_l0"]]
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu_path)), modelIdentifier="GNTVehicle",
+                    instanceName="bench")
+    fmu.instantiate()
+    fmu.setupExperiment(tolerance=RTOL, startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.setReal([vr["integrator.atol"]], [ATOL])
+    fmu.exitInitializationMode()
+    n = int(round(T_END / step))
+    start = time.perf_counter()
+    values = fmu.getReal(outputs)
+    for k in range(n):
+        t = k * step
+        fmu.setReal(inputs, list(torques(t)))
+        fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+        values = fmu.getReal(outputs)
+    wall = time.perf_counter() - start
+    fmu.terminate()
+    fmu.freeInstance()
+    return wall, dict(zip([v.name for v in md.modelVariables if v.causality == "output"], values))
+
+
+def fmu_section():
+    import tempfile
+
+    from gnt_fmu.config import vehicle_to_dict, vehicle_toml
+    from gnt_fmu.simulation import simulate
+    from gnt_fmu_build import build_gnt_vehicle
+
+    print(f"\n4. {T_END:g} s G3T through GNTVehicle.fmu in FMPy vs the direct simulation "
+          f"(outputs sampled at the communication step, torques {FMU_TORQUES} N m)")
+    vehicle = scenario_vehicle(3)
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = Path(tmp) / "g3t_benchmark.toml"
+        spec.write_text(vehicle_toml(vehicle_to_dict(vehicle)))
+        fmu_path = build_gnt_vehicle(spec, tmp)
+        print(f"   {'step':>6} {'direct [s]':>10} {'FMU [s]':>8} {'overhead':>9} {'max rel. diff':>13}")
+        for step in (0.01, 0.001):
+            direct_wall, direct = best_of(2, lambda: simulate(vehicle, *FMU_TORQUES, t_end=T_END, dt_out=step,
+                                                               tolerances=Tolerances(rtol=RTOL, atol=ATOL)))
+            fmu_wall, out = best_of(2, lambda: fmu_run(fmu_path, step))
+            fmu_wall = out[0] if isinstance(out, tuple) else fmu_wall
+            final = out[1]
+            diff = max(abs(final[k] - direct[k][-1]) / max(abs(direct[k][-1]), 1e-9) for k in ("x0", "y0", "psi0",
+                                                                                                "omega_r0", "E_mech"))
+            print(f"   {step * 1e3:4g} ms {direct_wall:10.3f} {fmu_wall:8.3f} {100 * (fmu_wall / direct_wall - 1):8.0f}% "
+                  f"{diff:13.1e}")
+        changing = lambda t: (2.0 + 0.4 * math.sin(0.5 * t), 2.0 - 0.4 * math.sin(0.5 * t))  # noqa: E731
+        wall, _ = fmu_run(fmu_path, 0.01, changing)
+        print(f"   inputs changing at every 10 ms step (the integrator restarts at each): FMU {wall:.3f} s")
 
 
 if __name__ == "__main__":

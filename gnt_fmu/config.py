@@ -412,3 +412,24 @@ def set_key_path(raw: dict, path: str, value) -> None:
             node[name] = value
         else:
             node = node.setdefault(name, {})
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return repr(float(value)) if not isinstance(value, bool) else str(value).lower()
+
+
+def vehicle_toml(raw: dict) -> str:
+    """A raw vehicle description as TOML in the contract layout (tables, then [[segment]])."""
+    lines = []
+    for table in ("environment", "terrain", "initial", "model"):
+        if table in raw:
+            lines.append(f"[{table}]")
+            lines += [f"{key} = {_toml_value(value)}" for key, value in raw[table].items()]
+    for segment in raw.get("segment", []):
+        lines.append("[[segment]]")
+        lines += [f"{key} = {_toml_value(value)}" for key, value in segment.items()]
+    return "\n".join(lines) + "\n"

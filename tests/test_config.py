@@ -151,3 +151,15 @@ def test_heightmap_file_is_checked(tmp_path):
     raw["terrain"]["heightmap"] = "missing.csv"
     problems = problems_of(copy.deepcopy(raw))
     assert problems == ["terrain.heightmap = 'missing.csv': file not found (missing.csv)"]
+
+
+@pytest.mark.parametrize("name", ["unicycle", "G3T", "husky_G2T"])
+def test_toml_round_trip(name):
+    import dataclasses
+    import tomllib
+
+    from gnt_fmu.config import vehicle_to_dict, vehicle_toml
+
+    vehicle = load_vehicle(name)
+    again = vehicle_from_dict(tomllib.loads(vehicle_toml(vehicle_to_dict(vehicle))))
+    assert dataclasses.replace(again, name=vehicle.name) == vehicle
