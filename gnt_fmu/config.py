@@ -37,29 +37,16 @@ message lists them, each as ``key.path = value: rule``.
 """
 from __future__ import annotations
 
-import math
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .validation import ConfigError, fmt as _fmt, get_key_path, number as _number, number_list as _number_list
+from .validation import read_toml, set_key_path, table as _table, toml_text, unknown_keys as _unknown_keys
+
 SEGMENT_KEYS = ("a", "b", "L", "Lh", "m", "I", "r", "m_w", "I_w", "Cd", "A")
-
-
-class ConfigError(ValueError):
-    """A vehicle description breaks one or more rules.
-
-    ``problems`` holds one message per problem, each naming the key path, the
-    value and the rule, e.g. ``segment[2].L = 0: must be > 0``.
-    """
-
-    def __init__(self, problems: list[str], source: str | None = None):
-        self.problems = list(problems)
-        self.source = source
-        head = f"invalid vehicle description{f' {source}' if source else ''}"
-        super().__init__(head + ":\n  " + "\n  ".join(self.problems))
 
 
 @dataclass(frozen=True)
@@ -140,47 +127,6 @@ class Vehicle:
         return np.array([getattr(s, key) for s in self.segments], dtype=float)
 
 
-# --------------------------------------------------------------------------
-# validation helpers: each appends messages to `problems` and never raises
-# --------------------------------------------------------------------------
-def _fmt(value: Any) -> str:
-    if isinstance(value, float) and value.is_integer():
-        return str(int(value))
-    return repr(value) if isinstance(value, str) else str(value)
-
-
-def _number(problems: list[str], path: str, value: Any, rule: str = "finite") -> float | None:
-    """Check a real number against ``rule`` ('finite', '> 0', '>= 0')."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        problems.append(f"{path} = {_fmt(value)}: must be a number")
-        return None
-    value = float(value)
-    if not math.isfinite(value):
-        problems.append(f"{path} = {_fmt(value)}: must be finite")
-        return None
-    if rule == "> 0" and not value > 0:
-        problems.append(f"{path} = {_fmt(value)}: must be > 0")
-        return None
-    if rule == ">= 0" and not value >= 0:
-        problems.append(f"{path} = {_fmt(value)}: must be >= 0")
-        return None
-    return value
-
-
-def _unknown_keys(problems: list[str], path: str, table: dict, allowed) -> None:
-    for key in table:
-        if key not in allowed:
-            problems.append(f"{path}{key}: unknown key (allowed: {', '.join(allowed)})")
-
-
-def _table(problems: list[str], raw: dict, name: str) -> dict:
-    value = raw.get(name, {})
-    if not isinstance(value, dict):
-        problems.append(f"{name} = {_fmt(value)}: must be a table")
-        return {}
-    return value
-
-
 _SEGMENT_RULES = {"a": "finite", "b": "> 0", "L": "> 0", "Lh": "finite", "m": "> 0",
                   "I": "> 0", "r": "> 0", "m_w": ">= 0", "I_w": ">= 0", "Cd": ">= 0", "A": ">= 0"}
 _SEGMENT_DEFAULTS = {"Cd": 0.0, "A": 0.0}
@@ -225,18 +171,6 @@ def _environment(problems: list[str], raw: dict) -> Environment:
     g = _number(problems, "environment.g", table.get("g", 9.81), "> 0")
     rho = _number(problems, "environment.rho_air", table.get("rho_air", 1.2), ">= 0")
     return Environment(g=g if g is not None else 9.81, rho_air=rho if rho is not None else 1.2)
-
-
-def _number_list(problems: list[str], path: str, value: Any, length: int, rule: str,
-                 each: str = "segment") -> list | None:
-    if not isinstance(value, list):
-        problems.append(f"{path} = {_fmt(value)}: must be a list of {length} numbers")
-        return None
-    if len(value) != length:
-        problems.append(f"{path} = {_fmt(value)}: must have {length} entries (one per {each}), has {len(value)}")
-        return None
-    out = [_number(problems, f"{path}[{k}]", v, rule) for k, v in enumerate(value)]
-    return None if any(v is None for v in out) else out
 
 
 def _terrain(problems: list[str], raw: dict, n_segments: int, base_dir: Path | None) -> TerrainSpec:
@@ -351,14 +285,7 @@ def load_vehicle(path: str | Path) -> Vehicle:
     path = Path(path)
     if not path.exists() and path.suffix == "":
         path = preset_path(str(path))
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError([f"cannot read vehicle file: {exc.strerror}"], source=str(path)) from None
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError([f"not valid TOML: {exc}"], source=str(path)) from None
+    raw = read_toml(path, "vehicle")
     return vehicle_from_dict(raw, base_dir=path.parent, name=str(path))
 
 
@@ -394,42 +321,6 @@ def vehicle_to_dict(vehicle: Vehicle) -> dict:
     }
 
 
-def set_key_path(raw: dict, path: str, value) -> None:
-    """Set ``raw`` at a key path such as ``segment[2].m`` or ``initial.psi[1]``."""
-    node = raw
-    parts = path.split(".")
-    for depth, part in enumerate(parts):
-        name, _, index = part.partition("[")
-        last = depth == len(parts) - 1
-        if index:
-            seq = node[name]
-            k = int(index.rstrip("]"))
-            if last:
-                seq[k] = value
-            else:
-                node = seq[k]
-        elif last:
-            node[name] = value
-        else:
-            node = node.setdefault(name, {})
-
-
-def _toml_value(value) -> str:
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    return repr(float(value)) if not isinstance(value, bool) else str(value).lower()
-
-
 def vehicle_toml(raw: dict) -> str:
     """A raw vehicle description as TOML in the contract layout (tables, then [[segment]])."""
-    lines = []
-    for table in ("environment", "terrain", "initial", "model"):
-        if table in raw:
-            lines.append(f"[{table}]")
-            lines += [f"{key} = {_toml_value(value)}" for key, value in raw[table].items()]
-    for segment in raw.get("segment", []):
-        lines.append("[[segment]]")
-        lines += [f"{key} = {_toml_value(value)}" for key, value in segment.items()]
-    return "\n".join(lines) + "\n"
+    return toml_text(raw, ("environment", "terrain", "initial", "model"), ("segment",))
