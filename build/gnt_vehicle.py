@@ -114,7 +114,7 @@ else:
             return 3
 
         def get_integer(self, vrs):
-            return [self._fail() if vr == 0 else 0 for vr in vrs]
+            return [self._fail() if vr == 0x7FFFFFF0 else 1 for vr in vrs]   # status; terminated
 
         def get_real(self, vrs):
             return [0.0] * len(vrs)
@@ -230,16 +230,16 @@ def build_gnt_vehicle(vehicle_file: str | Path, out_dir: str | Path, cc: str | N
     from pythonfmu import __version__ as pythonfmu_version
 
     from gnt_fmu import __version__
-    from gnt_fmu.variables import INPUTS, Variable, output_variables, parameter_variables
+    from gnt_fmu.variables import INPUTS, output_variables, parameter_variables
 
     from . import model_description
 
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="gnt_fmu_build_") as tmp:
         staging = Path(tmp) / "stage"
         staging.mkdir()
         script, project_files, tag, vehicle = stage(Path(vehicle_file), staging)
+        out_dir.mkdir(parents=True, exist_ok=True)
         try:
             raw_fmu = FmuBuilder.build_FMU(script, dest=Path(tmp) / "raw", project_files=project_files,
                                            canGetAndSetFMUstate=True, canSerializeFMUstate=True)
@@ -251,7 +251,6 @@ def build_gnt_vehicle(vehicle_file: str | Path, out_dir: str | Path, cc: str | N
         variables = {v.name: v for v in INPUTS}
         variables.update(output_variables(n_segments))
         variables.update((v.name, v) for v in parameter_variables(n_segments))
-        variables["time"] = Variable("time", "s", "current time of the FMU")
         shim = compile_shim(Path(tmp) / f"{MODEL_IDENTIFIER}.so", cc)
         target = out_dir / f"{MODEL_IDENTIFIER}.fmu"
         description = (f"Generalized N-trailer mechanics, {vehicle.n_trailers} trailer(s), from "

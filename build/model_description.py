@@ -48,6 +48,9 @@ def rewrite(xml_text: bytes, variables: dict, generation_tool: str, description:
     """
     root = ET.fromstring(xml_text)
     root.set("generationTool", generation_tool)
+    # names such as segment[0].m follow the vehicle file's key paths (0-based): declare them flat, so
+    # importers do not read them as 1-based arrays or buses
+    root.set("variableNamingConvention", "flat")
     root.set("description", description)
     cosim = root.find("CoSimulation")
     cosim.set("canHandleVariableCommunicationStepSize", "true")

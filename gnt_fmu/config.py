@@ -283,7 +283,7 @@ def load_vehicle(path: str | Path) -> Vehicle:
     ``unicycle``, ``husky_G2T``); see :func:`preset_path`.
     """
     path = Path(path)
-    if not path.exists() and path.suffix == "":
+    if not path.is_file() and path.suffix == "":      # a preset name (even if a folder has that name)
         path = preset_path(str(path))
     raw = read_toml(path, "vehicle")
     return vehicle_from_dict(raw, base_dir=path.parent, name=str(path))

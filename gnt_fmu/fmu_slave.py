@@ -8,20 +8,22 @@ with :class:`gnt_fmu.integration.Stepper`; the physics is the library's.
 Error handling contract with the FMU's C shim (``build/shim/gnt_fmi2_shim.c``):
 no Python exception ever leaves an FMI entry point (pythonfmu would turn it into
 ``fmi2Fatal``). Each problem is logged with the variable, value and rule, and
-raises the call's status in the Integer variable ``fmu_status`` (0 OK,
-1 Warning, 2 Discard, 3 Error). The shim reads and clears it after the calls
-that can fail and returns that status to the master. The local Real ``time``
-is the FMU's current time [s] (``fmi2LastSuccessfulTime`` after a Discard).
+raises the call's status (0 OK, 1 Warning, 2 Discard, 3 Error), which the shim
+reads and clears after every call through private value references that are
+not in the model description: ``STATUS_VR`` (Integer), ``TERMINATED_VR``
+(Integer, for ``fmi2GetBooleanStatus(fmi2Terminated)``) and ``TIME_VR`` (Real,
+the current time for ``fmi2GetRealStatus(fmi2LastSuccessfulTime)``).
 """
 from __future__ import annotations
 
 import copy
 import functools
 import traceback
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
@@ -31,8 +33,7 @@ from .model import INPUT_NAMES, GNTModel, input_problems
 from .variables import INPUTS, output_variables, parameter_variables
 
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
-STATUS_VARIABLE = "fmu_status"
-TIME_VARIABLE = "time"
+STATUS_VR, TERMINATED_VR, TIME_VR = 0x7FFFFFF0, 0x7FFFFFF1, 0x7FFFFFF2   # private, see module doc
 
 
 def guarded(default):
@@ -79,13 +80,7 @@ class GNTVehicleSlave(Fmi2Slave):
         self._stepper = None
         self._outputs_dirty = True
 
-        self.register_variable(Integer(STATUS_VARIABLE, causality=Fmi2Causality.local,
-                                       variability=Fmi2Variability.discrete, initial=Fmi2Initial.exact, start=0,
-                                       description="status of the last call, read and cleared by the FMU's shim "
-                                                   "(0 OK, 1 Warning, 2 Discard, 3 Error)",
-                                       getter=self._take_status), nested=False)
-        self._time_vr = self._register_real(TIME_VARIABLE, Fmi2Causality.local, Fmi2Variability.continuous,
-                                            Fmi2Initial.calculated, None, "current time of the FMU [s]")
+        self._time_vr = TIME_VR
         self._input_vrs = [self._register_real(v.name, Fmi2Causality.input, Fmi2Variability.continuous, None,
                                                0.0, v.description) for v in INPUTS]
         self._outputs = list(output_variables(n_segments))
@@ -134,7 +129,10 @@ class GNTVehicleSlave(Fmi2Slave):
         if self._outputs_dirty and self._phase != "instantiated":
             self._update_outputs()
         values = self._values
-        return [values.get(vr, 0.0) for vr in vrs]
+        try:
+            return [values[vr] for vr in vrs]
+        except KeyError:
+            return self._unknown("fmi2GetReal", vrs, [values.get(vr, 0.0) for vr in vrs])
 
     @guarded(None)
     def set_real(self, vrs, values):
@@ -152,7 +150,35 @@ class GNTVehicleSlave(Fmi2Slave):
         self._outputs_dirty = True
 
     def get_integer(self, vrs):
-        return [self._take_status() if vr == 0 else 0 for vr in vrs]
+        out = []
+        for vr in vrs:
+            if vr == STATUS_VR:
+                out.append(self._take_status())
+            elif vr == TERMINATED_VR:
+                out.append(int(self._phase == "terminated"))
+            else:
+                return self._unknown("fmi2GetInteger", vrs, [0] * len(vrs))
+        return out
+
+    # there are no Integer, Boolean or String variables: say so instead of failing fatally
+    def set_integer(self, vrs, values):
+        self._unknown("fmi2SetInteger", vrs, None)
+
+    def get_boolean(self, vrs):
+        return self._unknown("fmi2GetBoolean", vrs, [False] * len(vrs))
+
+    def set_boolean(self, vrs, values):
+        self._unknown("fmi2SetBoolean", vrs, None)
+
+    def get_string(self, vrs):
+        return self._unknown("fmi2GetString", vrs, [""] * len(vrs))
+
+    def set_string(self, vrs, values):
+        self._unknown("fmi2SetString", vrs, None)
+
+    def _unknown(self, call, vrs, result):
+        self._report(ERROR, f"{call}: value reference(s) {list(vrs)} are not variables of this type in this FMU")
+        return result
 
     # --------------------------------------------------------------- phases
     @guarded(None)
@@ -229,12 +255,15 @@ class GNTVehicleSlave(Fmi2Slave):
                 self._report(ERROR, f"parameter {problem}")
             return False
         by_name = {name: self._values[vr] for vr, name in self._parameters.items()}
-        rtol = self._tolerance if self._tolerance is not None else by_name["integrator.rtol"]
-        try:
-            tolerances = Tolerances(rtol=rtol, atol=by_name["integrator.atol"], method="DOP853")
+        try:   # validate the parameter even when the master's tolerance is the tighter one
+            tolerances = Tolerances(rtol=by_name["integrator.rtol"], atol=by_name["integrator.atol"],
+                                    method="DOP853")
         except ValueError as exc:
-            self._report(ERROR, f"parameter integrator.*: {exc}")
+            self._report(ERROR, "parameter " + str(exc).replace("rtol", "integrator.rtol")
+                         .replace("atol", "integrator.atol").replace("invalid integrator settings: ", ""))
             return False
+        if self._tolerance is not None and 0 < self._tolerance < tolerances.rtol:
+            tolerances = replace(tolerances, rtol=self._tolerance)   # the tighter of master's and parameter
         self._model = GNTModel(vehicle)
         # no t_bound at the stop time: a master may step past it, and the first step after a
         # restart must not be clipped by it

@@ -17,7 +17,8 @@ INPUTS = ("tau_r0", "tau_l0", "tau_brake_r0", "tau_brake_l0", "slope_x", "slope_
 class LoggedFMU:
     """An instantiated FMU2Slave with a logger that records (status, category, message)."""
 
-    def __init__(self, path: Path, instance_name: str = "gnt", logging_on: bool = False):
+    def __init__(self, path: Path, instance_name: str = "gnt", logging_on: bool = False,
+                 resource_form: str | None = None):
         self.path = path
         self.md = read_model_description(str(path))
         self.unzipped = extract(str(path))
@@ -34,7 +35,18 @@ class LoggedFMU:
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=instance_name)
-        self.fmu.instantiate(loggingOn=logging_on, callbacks=self._callbacks)
+        if resource_form is None:
+            self.fmu.instantiate(loggingOn=logging_on, callbacks=self._callbacks)
+        else:                                     # an explicit resourceLocation form (FMI 2.0 URIs)
+            import pathlib
+            from ctypes import byref
+
+            location = resource_form.format(path=pathlib.Path(self.unzipped, "resources").as_posix())
+            self.fmu.callbacks = self._callbacks
+            self.fmu.component = self.fmu.fmi2Instantiate(instance_name.encode(), 1, self.md.guid.encode(),
+                                                          location.encode(), byref(self._callbacks), 0,
+                                                          logging_on)
+            assert self.fmu.component, f"instantiation with {location!r} failed: {self.messages}"
 
     def initialize(self, parameters: dict | None = None, start_time: float = 0.0, tolerance: float | None = None):
         fmu = self.fmu

@@ -73,6 +73,8 @@ def test_model_description_units_dependencies_and_structure(fmus):
     initial = [int(u.get("index")) for u in root.find("ModelStructure/InitialUnknowns")]
     assert initial == sorted(deps)
     assert root.find("DefaultExperiment").get("stopTime") == "10.0"
+    assert root.get("variableNamingConvention") == "flat"          # 0-based key paths, not arrays
+    assert not any(sv.get("causality") == "local" for sv in scalars)  # the status channel is private
     cosim = root.find("CoSimulation").attrib
     assert cosim["canGetAndSetFMUstate"] == "true" and cosim["canSerializeFMUstate"] == "true"
     assert "binaries/linux64/GNTVehicle.so" in names and "binaries/linux64/GNTVehicle_pythonfmu.so" in names
@@ -207,14 +209,15 @@ def status_of(call):
 def test_bad_inputs_return_error_with_message_even_with_logging_off(g1t, inputs, message):
     g1t.initialize()
     g1t.run(1.0, 0.1, lambda t: (0.3, 0.3))
-    before = g1t.get(["x0", "time"])
+    before = g1t.get(["x0"])
     g1t.set_inputs(**inputs)
     assert status_of(lambda: g1t.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.1)) == 3
     assert any(message in m for m in g1t.errors()), g1t.messages
-    assert g1t.get(["x0", "time"]) == before              # the step was not taken
     g1t.set_inputs(tau_r0=0.3, tau_l0=0.3, tau_brake_r0=0.0)  # good input again: it goes on
+    assert g1t.get(["x0"]) == before                       # the bad step was not taken
+    assert g1t.fmu.getRealStatus(2) == pytest.approx(1.0)  # fmi2LastSuccessfulTime
     g1t.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.1)
-    assert g1t.get(["time"])["time"] == pytest.approx(1.1)
+    assert g1t.fmu.getRealStatus(2) == pytest.approx(1.1)
 
 
 def test_impossible_parameter_fails_initialization(g1t):
@@ -250,3 +253,60 @@ def test_jackknife_returns_discard_and_reports_time_joint_angle(g1t):
     assert 0.1 * k <= t_last < 0.1 * (k + 1)
     assert abs(abs(g1t.get(["beta1"])["beta1"]) - 0.8) < 1e-9
 
+
+
+def test_wrong_value_references_are_errors_not_fatal(g1t):
+    g1t.initialize()
+    assert status_of(lambda: g1t.fmu.getBoolean([0])) == 3
+    assert status_of(lambda: g1t.fmu.setInteger([5], [1])) == 3
+    assert status_of(lambda: g1t.fmu.getReal([99999])) == 3
+    assert status_of(lambda: g1t.fmu.getInteger([5])) == 3
+    g1t.run(0.5, 0.1, lambda t: (0.3, 0.3))                # the instance is still usable
+    assert g1t.get(["v0"])["v0"] > 0
+
+
+def test_output_request_with_bad_parameter_in_initialization_mode(g1t):
+    g1t.fmu.setupExperiment(startTime=0.0)
+    g1t.fmu.enterInitializationMode()
+    g1t.fmu.setReal([g1t.vr["segment[1].m"]], [-1.0])
+    assert status_of(lambda: g1t.fmu.getReal([g1t.vr["x0"]])) == 3
+    g1t.fmu.setReal([g1t.vr["segment[1].m"]], [16.0])       # fixed: the next calls are fine
+    assert g1t.fmu.getReal([g1t.vr["x1"]]) == [-0.45]
+    g1t.fmu.exitInitializationMode()
+
+
+def test_impossible_tolerance_parameter_is_rejected_even_with_master_tolerance(g1t):
+    g1t.fmu.setupExperiment(tolerance=1e-8, startTime=0.0)
+    g1t.fmu.enterInitializationMode()
+    g1t.fmu.setReal([g1t.vr["integrator.rtol"]], [5.0])
+    assert status_of(g1t.fmu.exitInitializationMode) == 3
+    assert any("integrator.rtol = 5.0: must be in (0, 1)" in m for m in g1t.errors()), g1t.messages
+
+
+def test_resource_location_forms(fmus):
+    """FMI 2.0: file URIs with and without the authority component."""
+    from fmu_helpers import LoggedFMU
+
+    for form in ("file:{path}", "file://localhost{path}", "file://{path}"):
+        fmu = LoggedFMU.__new__(LoggedFMU)
+        LoggedFMU.__init__(fmu, fmus["G1T"], instance_name="uri", resource_form=form)
+        fmu.initialize()
+        assert fmu.run(1.0, 0.1, lambda t: (0.3, 0.3))["v0"] > 0
+        fmu.close()
+
+
+def test_restored_jackknife_state_stays_terminated(fmus):
+    a = LoggedFMU(fmus["G1T"], "a")
+    a.initialize(parameters={"initial.psi[1]": 0.05, "initial.omega_r0": -10.0, "initial.omega_l0": -10.0,
+                             "model.jackknife_limit": 0.8})
+    with pytest.raises(FMICallException):
+        for k in range(1000):
+            a.set_inputs(tau_r0=-0.2, tau_l0=-0.2)
+            a.fmu.doStep(currentCommunicationPoint=0.1 * k, communicationStepSize=0.1)
+    blob = a.fmu.serializeFMUstate(a.fmu.getFMUstate())
+    b = LoggedFMU(fmus["G1T"], "b")
+    b.initialize()
+    b.fmu.setFMUstate(b.fmu.deSerializeFMUstate(blob))
+    assert b.fmu.getBooleanStatus(3) == 1
+    for fmu in (a, b):
+        fmu.close()

@@ -16,9 +16,9 @@
  *      and releases the GIL. It never loads a second libpython into a process
  *      that already has one, and never finalizes an interpreter it did not start.
  *   2. It loads the stock wrapper with RTLD_LOCAL and forwards every call.
- *   3. After the calls that can fail it reads and clears the slave's Integer
- *      "fmu_status" (value reference 0) and returns the worse of the two
- *      statuses, so a problem the slave reports becomes fmi2Discard or fmi2Error.
+ *   3. After every call it reads and clears the slave's status (a private value
+ *      reference, not in the model description) and returns the worse of the
+ *      two statuses, so a problem the slave reports becomes fmi2Discard or fmi2Error.
  *   4. It always creates the wrapper with logging on and filters itself:
  *      warnings and errors always reach the master's logger, the rest only when
  *      the master asked for logging (fmi2Instantiate / fmi2SetDebugLogging).
@@ -39,8 +39,10 @@
 
 #include "fmi2Functions.h"
 
-#define STATUS_VR 0u   /* Integer fmu_status */
-#define TIME_VR 1u     /* Real time [s] */
+/* private value references of the slave (not in the model description) */
+#define STATUS_VR 0x7FFFFFF0u       /* Integer: status of the last call, read and cleared */
+#define TERMINATED_VR 0x7FFFFFF1u   /* Integer: 1 once the slave cannot continue (jackknife, error) */
+#define TIME_VR 0x7FFFFFF2u         /* Real: the slave's current time [s] */
 #define MSG_MAX 4096
 
 /* ------------------------------------------------------------------ wrapper */
@@ -89,7 +91,6 @@ typedef struct {
     int all_categories;
     char categories[MSG_MAX];        /* "|cat1|cat2|" when filtered */
     char *instance_name;
-    fmi2Boolean terminated;
     fmi2Boolean dead;                /* the wrapper returned fmi2Fatal: never call it again */
 } Instance;
 
@@ -181,9 +182,12 @@ static int start_python(const char *resources) {
         return 0;
     }
     LOAD_PY(Py_GetVersion)
-    if (strncmp(p_Py_GetVersion(), version, strlen(version)) != 0 || strlen(version) == 0) {
-        snprintf(load_error, sizeof load_error, "%s is Python %.20s, the FMU was built for Python %s",
-                 libpython, p_Py_GetVersion(), version);
+    int want_major = 0, want_minor = 0, have_major = -1, have_minor = -1;
+    sscanf(version, "%d.%d", &want_major, &want_minor);
+    sscanf(p_Py_GetVersion(), "%d.%d", &have_major, &have_minor);
+    if (want_major != have_major || want_minor != have_minor) {   /* the C API is stable within a minor */
+        snprintf(load_error, sizeof load_error, "%s is Python %.20s, the FMU was built for Python %d.%d",
+                 libpython, p_Py_GetVersion(), want_major, want_minor);
         return 0;
     }
     LOAD_PY(PyConfig_InitPythonConfig)
@@ -263,12 +267,16 @@ static void release_wrapper(void) {
     memset(&W, 0, sizeof W);
 }
 
-/* resourceLocation "file:///a/b/resources" (or a plain path) -> "/a/b/resources" */
+/* resourceLocation -> "/a/b/resources": file:///a/b, file://localhost/a/b, file:/a/b (FMI 2.0 allows
+   the authority to be present or omitted), percent-decoded; a plain path is taken as it is */
 static void resource_dir(fmi2String location, char *out, size_t size) {
     const char *p = location ? location : "";
-    if (strncmp(p, "file://", 7) == 0) {
-        p += 7;
-        if (strncmp(p, "localhost", 9) == 0) p += 9;
+    if (strncmp(p, "file:", 5) == 0) {
+        p += 5;
+        if (strncmp(p, "//", 2) == 0) {
+            p += 2;
+            if (strncmp(p, "localhost", 9) == 0) p += 9;
+        }
     }
     size_t j = 0;
     for (size_t i = 0; p[i] && j + 1 < size; i++) {
@@ -315,8 +323,11 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
         report(callbacks, name, fmi2Error, "fmi2Instantiate: this FMU supports Co-Simulation only");
         return NULL;
     }
-    char resources[PATH_MAX];
+    if (callbacks == NULL || callbacks->logger == NULL) return NULL;     /* required by FMI 2.0 */
+    char resources[PATH_MAX], location_for_wrapper[PATH_MAX + 8];
     resource_dir(location, resources, sizeof resources);
+    /* the stock wrapper strips exactly "file://": give it that form */
+    snprintf(location_for_wrapper, sizeof location_for_wrapper, "file://%s", resources);
     if (!start_python(resources) || !load_wrapper()) {
         report(callbacks, name, fmi2Error, "fmi2Instantiate: %s", load_error);
         return NULL;
@@ -330,7 +341,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     inst->logging_on = loggingOn;
     inst->all_categories = 1;
     inst->instance_name = strdup(name ? name : "");
-    inst->inner = W.Instantiate(name, type, guid, location, &inst->to_inner, visible, fmi2True);
+    inst->inner = W.Instantiate(name, type, guid, location_for_wrapper, &inst->to_inner, visible, fmi2True);
     if (inst->inner == NULL) {
         report(callbacks, name, fmi2Error, "fmi2Instantiate: the Python slave could not be created "
                "(see the messages above; numpy and scipy must be importable by %s)", "the FMU's Python");
@@ -388,32 +399,27 @@ fmi2Status fmi2Terminate(fmi2Component c) {
 
 fmi2Status fmi2Reset(fmi2Component c) {
     INSTANCE(c)
-    inst->terminated = fmi2False;
     return checked(inst, W.Reset(inst->inner));
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
     INSTANCE(c)
-    fmi2Status s = W.GetReal(inst->inner, vr, n, v);
-    return s == fmi2Fatal ? checked(inst, s) : s;
+    return checked(inst, W.GetReal(inst->inner, vr, n, v));
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) {
     INSTANCE(c)
-    fmi2Status s = W.GetInteger(inst->inner, vr, n, v);
-    return s == fmi2Fatal ? checked(inst, s) : s;
+    return checked(inst, W.GetInteger(inst->inner, vr, n, v));
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) {
     INSTANCE(c)
-    fmi2Status s = W.GetBoolean(inst->inner, vr, n, v);
-    return s == fmi2Fatal ? checked(inst, s) : s;
+    return checked(inst, W.GetBoolean(inst->inner, vr, n, v));
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) {
     INSTANCE(c)
-    fmi2Status s = W.GetString(inst->inner, vr, n, v);
-    return s == fmi2Fatal ? checked(inst, s) : s;
+    return checked(inst, W.GetString(inst->inner, vr, n, v));
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
@@ -423,11 +429,6 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) {
     INSTANCE(c)
-    for (size_t i = 0; i < n; i++)
-        if (vr[i] == STATUS_VR) {
-            report(&inst->user, inst->instance_name, fmi2Error, "fmi2SetInteger: fmu_status cannot be set");
-            return fmi2Error;
-        }
     return checked(inst, W.SetInteger(inst->inner, vr, n, v));
 }
 
@@ -448,7 +449,6 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     INSTANCE(c)
-    inst->terminated = fmi2False;
     return checked(inst, W.SetFMUstate(inst->inner, state));
 }
 
@@ -474,9 +474,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
     INSTANCE(c)
-    fmi2Status s = checked(inst, W.DoStep(inst->inner, t, h, noSetPrior));
-    if (s == fmi2Discard) inst->terminated = fmi2True;
-    return s;
+    return checked(inst, W.DoStep(inst->inner, t, h, noSetPrior));
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {
@@ -496,7 +494,7 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
     INSTANCE(c)
     if (s != fmi2LastSuccessfulTime) return fmi2Discard;
     fmi2ValueReference vr = TIME_VR;
-    return W.GetReal(inst->inner, &vr, 1, value);
+    return checked(inst, W.GetReal(inst->inner, &vr, 1, value));
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
@@ -509,8 +507,11 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
     INSTANCE(c)
     if (s != fmi2Terminated) return fmi2Discard;
-    *value = inst->terminated;
-    return fmi2OK;
+    fmi2ValueReference vr = TERMINATED_VR;
+    fmi2Integer terminated = 0;
+    fmi2Status status = checked(inst, W.GetInteger(inst->inner, &vr, 1, &terminated));
+    *value = terminated ? fmi2True : fmi2False;
+    return status;
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {

@@ -1,0 +1,172 @@
+"""Powertrain model: two DC-motor drives and one battery pack, stepped per communication step.
+
+State ``x`` (``STATE_NAMES``): armature currents ``i_r``, ``i_l`` [A], RC-pair
+voltages ``v1``, ``v2`` [V], ``SOC`` [1], then the energy integrals
+(``ENERGY_NAMES``, [J]). Inputs per step (held constant): wheel speeds
+``omega`` [rad/s] and requested wheel torques ``tau_cmd`` [N m]; the
+allocation (:mod:`powertrain.control`) is decided at the start of the step.
+
+Energy closure (tested): ``E_batt = E_wheel + E_loss_motor + E_loss_chopper +
+E_loss_gear + E_loss_batt + E_aux + change of (1/2 La i^2 + 1/2 C v^2)``, where
+``E_batt`` is the chemical energy drawn from the pack (OCV times the current
+that changes the charge; negative while it is recharged).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import control
+from .components import (Pack, brush_drop, chopper_losses, motor_loss, motor_torque, voltage_window,
+                         wheel_torque)
+
+STATE_NAMES = ("i_r", "i_l", "v1", "v2", "SOC")
+ENERGY_NAMES = ("E_batt", "E_regen_batt", "E_wheel", "E_loss_motor", "E_loss_chopper", "E_loss_gear",
+                "E_loss_batt", "E_aux")
+N_STATE = len(STATE_NAMES) + len(ENERGY_NAMES)
+
+
+@dataclass
+class Point:
+    """Everything at one instant: per-wheel values (right, left) and pack values."""
+
+    i: tuple
+    di: tuple
+    tau_wheel: tuple
+    P_wheel: float
+    P_loss_motor: float
+    P_loss_chopper: float
+    P_loss_gear: float
+    V_batt: float
+    I_batt: float
+    P_batt: float
+    P_loss_batt: float
+    P_chem: float
+    ocv: float
+    feasible: bool
+    rates: tuple = field(default=())
+
+
+class PhysicalDrive:
+    """Motor constants mode: dynamic armature currents under current (torque) control."""
+
+    def __init__(self, pt):
+        self.pt = pt
+        self.pack = Pack(pt.battery)
+
+    def point(self, x, omega, plan: control.Plan) -> Point:
+        pt, pack = self.pt, self.pack
+        m, g, c = pt.motor, pt.gearbox, pt.chopper
+        soc, v1, v2 = x[4], x[2], x[3]
+        ocv = pack.ocv(soc)
+        emf = ocv - v1 - v2
+        gain = m.La_H / c.tau_current_s
+        v_bus = emf
+        for _ in range(2):   # bus voltage sets the duty limit; the load sets the bus voltage
+            p0 = pt.P_aux_W + 2.0 * c.P_quiescent_W
+            k = 0.0
+            volts = []
+            for s in (0, 1):
+                i, w_m, i_ref = x[s], g.ratio * omega[s], plan.i_ref[s]
+                v_cmd = (m.Ra_ohm * i_ref + brush_drop(i_ref, m) + m.kt_Nm_per_A * w_m  # feed-forward
+                         + gain * (i_ref - i))                                        # + P current control
+                lo, hi = voltage_window(plan.braking[s], omega[s], v_bus, c)
+                volts.append(min(max(v_cmd, lo), hi))
+                p0 += volts[-1] * i + c.R_on_ohm * i * i
+                k += abs(i) * c.t_sw_s * c.f_sw_Hz
+            v_bus, current, feasible = pack.terminal(emf, p0, k)
+        di, tau_w, p_wheel, p_motor, p_chop, p_gear = [], [], 0.0, 0.0, 2.0 * c.P_quiescent_W, 0.0
+        for s in (0, 1):
+            i, w_m = x[s], g.ratio * omega[s]
+            di.append((volts[s] - m.Ra_ohm * i - brush_drop(i, m) - m.kt_Nm_per_A * w_m) / m.La_H)
+            tau_m = motor_torque(i, w_m, m)
+            tau_w.append(wheel_torque(tau_m, w_m, g))
+            p_wheel += tau_w[-1] * omega[s]
+            p_motor += motor_loss(i, w_m, m)
+            p_gear += tau_m * w_m - tau_w[-1] * omega[s]
+            p_chop += sum(chopper_losses(i, v_bus, c))
+        chem = pack.chemical_current(current)
+        return Point(i=(x[0], x[1]), di=tuple(di), tau_wheel=tuple(tau_w), P_wheel=p_wheel, P_loss_motor=p_motor,
+                     P_loss_chopper=p_chop, P_loss_gear=p_gear, V_batt=v_bus, I_batt=current,
+                     P_batt=v_bus * current, P_loss_batt=pack.loss(current, v1, v2, ocv), P_chem=ocv * chem,
+                     ocv=ocv, feasible=feasible, rates=(*pack.rc_rates(current, v1, v2), -chem / pack.capacity_C))
+
+    def stored_energy(self, x) -> float:
+        """Energy in the inductances and RC capacitors [J]."""
+        return 0.5 * self.pt.motor.La_H * (x[0] ** 2 + x[1] ** 2) + self.pack.stored_rc_energy(x[2], x[3])
+
+    def rhs(self, t, x, omega, plan) -> np.ndarray:
+        p = self.point(x, omega, plan)
+        return np.array([p.di[0], p.di[1], p.rates[0], p.rates[1], p.rates[2],
+                         p.P_chem, max(-p.P_chem, 0.0), p.P_wheel, p.P_loss_motor, p.P_loss_chopper,
+                         p.P_loss_gear, p.P_loss_batt, self.pt.P_aux_W])
+
+
+class PowertrainModel:
+    """The powertrain stepped over communication steps (Python API of Powertrain.fmu).
+
+    ``step(h, omega, tau_cmd)`` advances by ``h`` [s]; ``outputs()`` returns the
+    FMU's outputs. Messages about limits that start acting are collected in
+    ``messages`` (once per episode: again only after the limit let go).
+    """
+
+    def __init__(self, pt, rtol: float = 1e-8, atol: float = 1e-9):
+        self.pt = pt
+        if pt.mode != "physical":
+            from .quasistatic import QuasiStaticDrive
+
+            self.drive = QuasiStaticDrive(pt)
+        else:
+            self.drive = PhysicalDrive(pt)
+        self.rtol, self.atol = rtol, atol
+        self.t = 0.0
+        self.x = np.zeros(N_STATE)
+        self.x[4] = pt.battery.soc_initial
+        self.omega = (0.0, 0.0)
+        self.plan = control.Plan()
+        self.e_lost = {name: 0.0 for name in control.REGEN_LIMITS.values()}
+        self.stored0 = self.drive.stored_energy(self.x)
+        self.messages: list[str] = []
+        self._active: set = set()
+
+    def step(self, h: float, omega, tau_cmd) -> None:
+        """Advance by ``h`` [s] with wheel speeds and torque requests held constant."""
+        omega = (float(omega[0]), float(omega[1]))
+        soc, v1, v2 = self.x[4], self.x[2], self.x[3]
+        self.plan = self.drive.plan(omega, tau_cmd, soc, v1, v2) if hasattr(self.drive, "plan") else \
+            control.make_plan(self.pt, self.drive.pack, omega, tau_cmd, soc, v1, v2)
+        self.omega = omega
+        self._note_limits()
+        sol = solve_ivp(self.drive.rhs, (self.t, self.t + h), self.x, method="LSODA", rtol=self.rtol,
+                        atol=self.atol, args=(omega, self.plan))
+        if sol.status < 0:
+            raise RuntimeError(f"powertrain integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+        self.x = sol.y[:, -1].copy()
+        for cause, name in control.REGEN_LIMITS.items():
+            self.e_lost[name] += self.plan.lost[cause] * h
+        self.t += h
+
+    def _note_limits(self) -> None:
+        active = {c for c in self.plan.cause if c != control.NONE}
+        for cause in sorted(active - self._active):
+            self.messages.append(f"t = {self.t:.6g} s: {control.CAUSE_TEXT[cause]}")
+        self._active = active
+
+    def outputs(self) -> dict:
+        p = self.drive.point(self.x, self.omega, self.plan)
+        out = {
+            "tau_r0": p.tau_wheel[0], "tau_l0": p.tau_wheel[1],
+            "tau_brake_r0": self.plan.tau_brake[0], "tau_brake_l0": self.plan.tau_brake[1],
+            "V_batt": p.V_batt, "I_batt": p.I_batt, "SOC": float(self.x[4]), "P_batt": p.P_batt,
+            "P_loss_motor": p.P_loss_motor, "P_loss_chopper": p.P_loss_chopper, "P_loss_gear": p.P_loss_gear,
+            "P_loss_batt": p.P_loss_batt, "P_aux": self.pt.P_aux_W, "P_wheel": p.P_wheel,
+            "i_r": p.i[0], "i_l": p.i[1], "OCV": p.ocv,
+            "regen_limited": self.plan.regen_limited, "torque_limited": self.plan.torque_limited,
+            "cause_r": self.plan.cause[0], "cause_l": self.plan.cause[1],
+        }
+        out.update(zip(ENERGY_NAMES, (float(v) for v in self.x[len(STATE_NAMES):])))
+        out["E_stored"] = self.drive.stored_energy(self.x) - self.stored0
+        out.update({f"E_lost_{name}": value for name, value in self.e_lost.items()})
+        return out
