@@ -132,7 +132,7 @@ def parameter_variables(n_segments: int) -> list[Variable]:
                Variable("model.omega_eps_brake", "rad/s", "width of the smooth sign of the brakes", min=0.0),
                Variable("model.v_eps_drag", "m/s", "epsilon of eq. 4.62 in the drag speed", min=0.0)]
     params += [Variable("integrator.rtol", "1", "relative tolerance of the DOP853 integration "
-                        "(replaced by the master's tolerance when it gives one)", min=0.0, max=1.0),
+                        "(the master's tolerance is used when it is tighter)", min=0.0, max=1.0),
                Variable("integrator.atol", "1", "absolute tolerance of the DOP853 integration", min=0.0)]
     return params
 

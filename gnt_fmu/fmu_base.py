@@ -1,0 +1,263 @@
+"""What every FMU slave of this project shares (GNTVehicle.fmu, Powertrain.fmu).
+
+Error handling contract with the FMU's C shim (``build/shim/gnt_fmi2_shim.c``):
+no Python exception ever leaves an FMI entry point (pythonfmu would turn it into
+``fmi2Fatal``). Each problem is logged with the variable, value and rule, and
+raises the call's status (0 OK, 1 Warning, 2 Discard, 3 Error), which the shim
+reads and clears after every call through private value references that are
+not in the model description: ``STATUS_VR`` (Integer), ``TERMINATED_VR``
+(Integer, for ``fmi2GetBooleanStatus(fmi2Terminated)``) and ``TIME_VR`` (Real,
+the current time for ``fmi2GetRealStatus(fmi2LastSuccessfulTime)``).
+
+A subclass declares its variables in ``__init__`` (``_register``) and
+implements ``_build`` (validate parameters, create the model), ``_advance``
+(one communication step), ``_compute_outputs`` and the state hooks
+``_model_state`` / ``_restore_model_state``. Parameters are named by the key
+paths of the configuration file, whose raw dict is ``self._raw``.
+"""
+from __future__ import annotations
+
+import copy
+import functools
+import traceback
+from pathlib import Path
+
+import numpy as np
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+from .validation import get_key_path, set_key_path
+
+OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
+STATUS_VR, TERMINATED_VR, TIME_VR = 0x7FFFFFF0, 0x7FFFFFF1, 0x7FFFFFF2   # private, see module doc
+_KINDS = {"real": Real, "integer": Integer, "boolean": Boolean}
+
+
+def guarded(default):
+    """Run an FMI entry point so that no exception escapes: report it as fmi2Error."""
+    def wrap(method):
+        @functools.wraps(method)
+        def run(self, *args):
+            try:
+                return method(self, *args)
+            except Exception as exc:  # a bug must not take the host down
+                where = traceback.extract_tb(exc.__traceback__)[-1]
+                self._report(ERROR, f"{method.__name__}: internal error {type(exc).__name__}: {exc} "
+                                    f"({Path(where.filename).name}:{where.lineno})")
+                return default(self, *args) if callable(default) else default
+        return run
+    return wrap
+
+
+class ProjectSlave(Fmi2Slave):
+    """Phases, variables, status channel, parameters and FMU state of a project FMU."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._status = OK
+        self._values: dict[int, object] = {TIME_VR: 0.0}
+        self._kind: dict[int, str] = {}
+        self._phase = "instantiated"       # -> initialization -> stepping -> terminated
+        self._start_time = 0.0
+        self._stop_time = np.inf
+        self._tolerance = None
+        self._outputs_dirty = True
+        self._built = False
+        self._input_vrs: list[int] = []
+        self._output_vrs: list[int] = []
+        self._output_names: list[str] = []
+        self._parameters: dict[int, str] = {}
+
+    # ------------------------------------------------------------ variables
+    def _register(self, name, causality, kind="real", start=None, description=None) -> int:
+        """Register an input, output or parameter; returns its value reference."""
+        vr = len(self.vars)
+        variability = {"input": Fmi2Variability.continuous if kind == "real" else Fmi2Variability.discrete,
+                       "output": Fmi2Variability.continuous if kind == "real" else Fmi2Variability.discrete,
+                       "parameter": Fmi2Variability.fixed}[causality]
+        initial = {"input": None, "output": Fmi2Initial.calculated, "parameter": Fmi2Initial.exact}[causality]
+        self.register_variable(_KINDS[kind](name, causality=getattr(Fmi2Causality, causality),
+                                            variability=variability, initial=initial, start=start,
+                                            description=description, getter=lambda: self._values.get(vr),
+                                            setter=lambda value: None), nested=False)
+        self._kind[vr] = kind
+        if start is not None:
+            self._values[vr] = start
+        if causality == "input":
+            self._input_vrs.append(vr)
+        elif causality == "output":
+            self._output_vrs.append(vr)
+            self._output_names.append(name)
+        else:
+            self._parameters[vr] = name
+        return vr
+
+    def _parameter_start(self, name: str) -> float:
+        return float(get_key_path(self._raw, name))
+
+    def _take_status(self) -> int:
+        status, self._status = self._status, OK
+        return status
+
+    def _report(self, status: int, message: str) -> None:
+        self._status = max(self._status, status)
+        self.log(message, status=Fmi2Status(status))
+
+    def _unknown(self, call, vrs, result):
+        self._report(ERROR, f"{call}: value reference(s) {list(vrs)} are not variables of this type in this FMU")
+        return result
+
+    def _get(self, call, kind, vrs, default):
+        if self._outputs_dirty and self._phase != "instantiated":
+            self._update_outputs()
+        values, kinds = self._values, self._kind
+        if all(kinds.get(vr) == kind for vr in vrs):
+            return [values[vr] for vr in vrs]
+        return self._unknown(call, vrs, [values.get(vr, default) if kinds.get(vr) == kind else default
+                                         for vr in vrs])
+
+    def _set(self, call, kind, vrs, values):
+        for vr, value in zip(vrs, values):
+            if self._kind.get(vr) != kind or not (vr in self._parameters or vr in self._input_vrs):
+                self._unknown(call, [vr], None)
+                continue
+            if vr in self._parameters:
+                if self._phase in ("stepping", "terminated"):
+                    self._report(ERROR, f"{self._parameters[vr]}: a fixed parameter can only be set before "
+                                        f"fmi2ExitInitializationMode (value {value} ignored)")
+                    continue
+                self._built = False             # rebuilt, and validated, from the new values
+            self._values[vr] = value
+        self._outputs_dirty = True
+
+    # ---------------------------------------------------------- get and set
+    @guarded(lambda self, vrs: [0.0] * len(vrs))
+    def get_real(self, vrs):
+        if len(vrs) == 1 and vrs[0] == TIME_VR:
+            return [self._values[TIME_VR]]
+        return self._get("fmi2GetReal", "real", vrs, 0.0)
+
+    @guarded(None)
+    def set_real(self, vrs, values):
+        self._set("fmi2SetReal", "real", vrs, [float(v) for v in values])
+
+    @guarded(lambda self, vrs: [0] * len(vrs))
+    def get_integer(self, vrs):
+        if vrs and all(vr in (STATUS_VR, TERMINATED_VR) for vr in vrs):
+            return [self._take_status() if vr == STATUS_VR else int(self._phase == "terminated") for vr in vrs]
+        return self._get("fmi2GetInteger", "integer", vrs, 0)
+
+    @guarded(None)
+    def set_integer(self, vrs, values):
+        self._set("fmi2SetInteger", "integer", vrs, [int(v) for v in values])
+
+    @guarded(lambda self, vrs: [False] * len(vrs))
+    def get_boolean(self, vrs):
+        return self._get("fmi2GetBoolean", "boolean", vrs, False)
+
+    @guarded(None)
+    def set_boolean(self, vrs, values):
+        self._set("fmi2SetBoolean", "boolean", vrs, [bool(v) for v in values])
+
+    def get_string(self, vrs):
+        return self._unknown("fmi2GetString", vrs, [""] * len(vrs))
+
+    def set_string(self, vrs, values):
+        self._unknown("fmi2SetString", vrs, None)
+
+    # --------------------------------------------------------------- phases
+    @guarded(None)
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._start_time = float(start_time)
+        self._stop_time = float(stop_time) if stop_time is not None else np.inf
+        self._tolerance = float(tolerance) if tolerance is not None else None
+        self._values[TIME_VR] = self._start_time
+
+    @guarded(None)
+    def enter_initialization_mode(self):
+        self._phase = "initialization"
+
+    @guarded(None)
+    def exit_initialization_mode(self):
+        self._phase = "stepping" if (self._built or self._build_checked()) else "terminated"
+
+    @guarded(True)
+    def do_step(self, current_time, step_size):
+        if self._phase != "stepping":
+            self._report(ERROR, f"fmi2DoStep at t = {current_time:.9g} s: the FMU is {self._phase}, not stepping"
+                                + (" (after an error, a jackknife or fmi2Terminate)" if self._phase == "terminated"
+                                   else ""))
+            return True
+        t_now = self._values[TIME_VR]
+        if abs(current_time - t_now) > 1e-9 * max(1.0, abs(t_now)):
+            self._report(ERROR, f"fmi2DoStep: currentCommunicationPoint = {current_time:.12g} s does not match "
+                                f"the FMU time {t_now:.12g} s")
+            return True
+        if not step_size > 0:
+            self._report(ERROR, f"fmi2DoStep: communicationStepSize = {step_size:g} s: must be > 0")
+            return True
+        self._advance(current_time, step_size, [self._values[vr] for vr in self._input_vrs])
+        self._outputs_dirty = True
+        return True
+
+    @guarded(None)
+    def terminate(self):
+        self._phase = "terminated"
+
+    # ------------------------------------------------------------ model
+    def _current_raw(self, skip_prefixes=()) -> dict:
+        raw = copy.deepcopy(self._raw)
+        for vr, name in self._parameters.items():
+            if not name.startswith(skip_prefixes):
+                set_key_path(raw, name, self._values[vr])
+        return raw
+
+    def _build_checked(self) -> bool:
+        self._built = self._build()
+        self._outputs_dirty = True
+        return self._built
+
+    def _update_outputs(self) -> None:
+        if not self._built and not self._build_checked():
+            return
+        outputs = self._compute_outputs()
+        if outputs is None:
+            return
+        for vr, name in zip(self._output_vrs, self._output_names):
+            self._values[vr] = outputs[name]
+        self._outputs_dirty = False
+
+    # ---------------------------------------------------------- FMU state
+    @guarded(dict)
+    def _get_fmu_state(self):
+        return {"values": {str(vr): v for vr, v in self._values.items()}, "phase": self._phase,
+                "start_time": self._start_time, "stop_time": None if np.isinf(self._stop_time) else self._stop_time,
+                "tolerance": self._tolerance, "model": self._model_state() if self._built else None}
+
+    @guarded(None)
+    def _set_fmu_state(self, state):
+        self._values = {int(vr): v for vr, v in state["values"].items()}
+        self._start_time = state["start_time"]
+        self._stop_time = np.inf if state["stop_time"] is None else state["stop_time"]
+        self._tolerance = state["tolerance"]
+        self._phase = state["phase"]
+        self._built = False
+        if state["model"] is not None and self._build_checked():
+            self._restore_model_state(state["model"])
+        self._outputs_dirty = True
+
+    # ------------------------------------------------------------ hooks
+    def _build(self) -> bool:                          # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _advance(self, current_time: float, step_size: float, inputs: list) -> None:   # pragma: no cover
+        raise NotImplementedError
+
+    def _compute_outputs(self) -> dict | None:         # pragma: no cover
+        raise NotImplementedError
+
+    def _model_state(self) -> dict:                    # pragma: no cover
+        raise NotImplementedError
+
+    def _restore_model_state(self, state: dict) -> None:   # pragma: no cover
+        raise NotImplementedError
