@@ -25,6 +25,15 @@ BASE_UNITS = {
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "W": {"kg": 1, "m": 2, "s": -3},
     "J": {"kg": 1, "m": 2, "s": -2},
+    "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
+    "A": {"A": 1},
+    "A.h": {"A": 1, "s": 1, "factor": 3600},
+    "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
+    "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
+    "F": {"kg": -1, "m": -2, "s": 4, "A": 2},
+    "Hz": {"s": -1},
+    "N.m/A": {"kg": 1, "m": 2, "s": -2, "A": -1},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
 }
 
 
@@ -64,8 +73,11 @@ def rewrite(xml_text: bytes, variables: dict, generation_tool: str, description:
     index_of = {sv.get("name"): k + 1 for k, sv in enumerate(scalars)}
     used_units = set()
     for sv in scalars:
-        if sv.find("Integer") is not None:
-            sv.set("variability", "discrete")       # pythonfmu writes 'continuous', illegal for Integer
+        if sv.find("Integer") is not None or sv.find("Boolean") is not None:
+            if sv.get("variability") == "continuous":
+                sv.set("variability", "discrete")   # pythonfmu writes 'continuous', illegal for them
+            if not sv.get("description") and sv.get("name") in variables:
+                sv.set("description", variables[sv.get("name")].description)
             continue
         real = sv.find("Real")
         var = variables[sv.get("name")]

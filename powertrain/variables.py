@@ -1,0 +1,85 @@
+"""Inputs, outputs and parameters of Powertrain.fmu, with units (one table for the FMU and docs).
+
+Parameter names are the key paths of the powertrain file (``motor.Ra_ohm``,
+``battery.ocv_V[3]``); their unit comes from the key's suffix.
+"""
+from __future__ import annotations
+
+from gnt_fmu.variables import Variable
+
+from .control import REGEN_LIMITS
+
+INPUTS = (
+    Variable("omega_r0", "rad/s", "right wheel spin rate (from the vehicle)"),
+    Variable("omega_l0", "rad/s", "left wheel spin rate (from the vehicle)"),
+    Variable("tau_cmd_r", "N.m", "torque requested at the right wheel (negative = braking when moving forward)"),
+    Variable("tau_cmd_l", "N.m", "torque requested at the left wheel"),
+)
+
+REAL_OUTPUTS = (
+    Variable("tau_r0", "N.m", "motor torque delivered at the right wheel, after the gearbox"),
+    Variable("tau_l0", "N.m", "motor torque delivered at the left wheel, after the gearbox"),
+    Variable("tau_brake_r0", "N.m", "friction-brake torque magnitude, right wheel (what regeneration cannot take)",
+             min=0.0),
+    Variable("tau_brake_l0", "N.m", "friction-brake torque magnitude, left wheel", min=0.0),
+    Variable("V_batt", "V", "battery terminal voltage", min=0.0),
+    Variable("I_batt", "A", "battery current (positive = discharge)"),
+    Variable("SOC", "1", "state of charge", min=0.0, max=1.0),
+    Variable("P_batt", "W", "battery terminal power V_batt I_batt"),
+    Variable("P_loss_motor", "W", "motor losses: copper, brushes, friction (map/lumped: the drive's losses)", min=0.0),
+    Variable("P_loss_chopper", "W", "chopper losses: conduction, switching, quiescent", min=0.0),
+    Variable("P_loss_gear", "W", "gearbox losses", min=0.0),
+    Variable("P_loss_batt", "W", "battery losses: R0, RC resistors, coulombic", min=0.0),
+    Variable("P_aux", "W", "accessory load", min=0.0),
+    Variable("P_wheel", "W", "mechanical power delivered at both wheels (negative when regenerating)"),
+    Variable("i_r", "A", "right armature current"),
+    Variable("i_l", "A", "left armature current"),
+    Variable("OCV", "V", "pack open-circuit voltage", min=0.0),
+    Variable("E_batt", "J", "net chemical energy drawn from the pack"),
+    Variable("E_regen_batt", "J", "chemical energy returned to the pack", min=0.0),
+    Variable("E_wheel", "J", "mechanical work delivered at the wheels"),
+    Variable("E_loss_motor", "J", "integral of P_loss_motor", min=0.0),
+    Variable("E_loss_chopper", "J", "integral of P_loss_chopper", min=0.0),
+    Variable("E_loss_gear", "J", "integral of P_loss_gear", min=0.0),
+    Variable("E_loss_batt", "J", "integral of P_loss_batt", min=0.0),
+    Variable("E_aux", "J", "integral of P_aux", min=0.0),
+    Variable("E_stored", "J", "change of the energy stored in inductances and RC pairs"),
+    *(Variable(f"E_lost_{name}", "J", f"braking energy that regeneration lost to the {name.replace('_', ' ')} "
+               "limit (went to the friction brakes)", min=0.0) for name in REGEN_LIMITS.values()),
+)
+BOOLEAN_OUTPUTS = (("regen_limited", "a limit cut regeneration in the last step"),
+                   ("torque_limited", "a limit cut the drive torque in the last step"))
+INTEGER_OUTPUTS = (("cause_r", "limit acting on the right drive (0 none, 1 speed floor, 2 motor current, 3 chopper "
+                               "current, 4 charge acceptance, 5 SOC ceiling, 11-16 drive limits)"),
+                   ("cause_l", "limit acting on the left drive (codes as cause_r)"))
+
+_SUFFIX_UNITS = (("_Nm_per_A", "N.m/A"), ("_Nm_s", "N.m.s/rad"), ("_rad_s", "rad/s"), ("_ohm", "Ohm"),
+                 ("_Nm", "N.m"), ("_Ah", "A.h"), ("_Hz", "Hz"), ("_H", "H"), ("_F", "F"), ("_V", "V"),
+                 ("_A", "A"), ("_W", "W"), ("_s", "s"))
+
+
+def unit_of(key: str) -> str:
+    name = key.split(".")[-1].split("[")[0]
+    for suffix, unit in _SUFFIX_UNITS:
+        if name.endswith(suffix):
+            return unit
+    return "1"
+
+
+def parameter_variables(raw: dict) -> list[Variable]:
+    """Every scalar constant of the file (and the OCV table values) as a parameter."""
+    params = [Variable("P_aux_W", "W", "constant accessory load", min=0.0)]
+    for section in ("motor", "gearbox", "chopper", "battery", "lumped"):
+        for key, value in raw.get(section, {}).items():
+            path = f"{section}.{key}"
+            if key in ("cells_series", "cells_parallel", "ocv_soc"):
+                continue                       # structural: pack topology and the OCV grid
+            if isinstance(value, list):
+                params += [Variable(f"{path}[{k}]", unit_of(key), f"{section} {key} at ocv_soc[{k}]", min=0.0)
+                           for k in range(len(value))]
+            else:
+                params.append(Variable(path, unit_of(key), f"{section} {key.replace('_', ' ')}"))
+    params += [Variable("integrator.rtol", "1", "relative tolerance (the master's is used when tighter)",
+                        min=0.0, max=1.0),
+               Variable("integrator.atol", "1", "absolute tolerance", min=0.0)]
+    return params
