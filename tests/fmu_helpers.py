@@ -23,7 +23,7 @@ class LoggedFMU:
         self.md = read_model_description(str(path))
         self.unzipped = extract(str(path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]
+        self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
         self.messages: list[tuple[int, str, str]] = []
 
         def log(env, name, status, category, message):
