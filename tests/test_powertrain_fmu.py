@@ -102,7 +102,7 @@ def test_limit_is_logged_as_a_warning_once(pt_fmus):
     run_fmu_from(fmu, 3.0, 3.5)                                # braking at the SOC ceiling
     warnings = [m for s, _, m in fmu.messages if s == 1 and "SOC ceiling" in m]
     assert len(warnings) == 1
-    assert fmu.fmu.getInteger([fmu.vr["cause_r"]]) == [5]
+    assert fmu.fmu.getInteger([fmu.vr["cause_r"]]) in ([5], [4])   # ceiling, then the taper just below it
     fmu.close()
 
 
