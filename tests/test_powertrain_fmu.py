@@ -76,6 +76,9 @@ def test_parameters_state_and_bad_input(pt_fmus):
     with pytest.raises(FMICallException) as info:
         fmu.fmu.doStep(currentCommunicationPoint=2.0, communicationStepSize=0.01)
     assert info.value.status == 3 and any("tau_cmd_r = nan: must be finite" in m for m in fmu.errors())
+    fmu.fmu.reset()                                           # back to the start values
+    fmu.initialize()
+    assert fmu.get(["SOC"]) == {"SOC": 0.8} and fmu.get(["motor.I_max_A"]) == {"motor.I_max_A": 20.0}
     fmu.close()
     bad = LoggedFMU(pt_fmus["husky_24V"])
     bad.fmu.setupExperiment(startTime=0.0)
