@@ -1,0 +1,1 @@
+"""Co-simulation of the system: driver, powertrain and vehicle (work in progress, issue 5)."""
