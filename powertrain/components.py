@@ -46,20 +46,22 @@ def steady_voltage(i: float, w_m: float, motor) -> float:
     return motor.Ra_ohm * i + brush_drop(i, motor) + motor.kt_Nm_per_A * w_m
 
 
-def regeneration_floor_current(w_m: float, motor) -> float:
-    """Largest generating current |i| [A] with a terminal voltage of the motion's sign.
+def regeneration_floor_current(w_m: float, motor, r_on: float = 0.0) -> float:
+    """Largest generating current |i| [A] that the back-EMF can push through the bridge.
 
-    Regeneration pushes power out of the motor only while the back-EMF beats the
-    resistive and brush drops: ``Ra |i| + V_b tanh(|i|/I_b) = ke |w_m|``. The
-    chopper never reverses the voltage to brake (that would draw from the
-    battery), so this is the most a braking current can be; at low speed it
-    gives no terminal power (the regeneration floor).
+    Regeneration pushes power into the bus only while the back-EMF beats the
+    resistive and brush drops: ``(Ra + R_on) |i| + V_b tanh(|i|/I_b) = ke |w_m|``
+    (R_on of the chopper's conducting switches is in series). The chopper never
+    reverses the voltage to brake (that would draw from the battery), so this is
+    the most a braking current can be; at low speed it gives no power to the bus
+    (the regeneration floor).
     """
     emf = motor.kt_Nm_per_A * abs(w_m)
-    lo, hi = 0.0, emf / motor.Ra_ohm
+    resistance = motor.Ra_ohm + r_on
+    lo, hi = 0.0, emf / resistance
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        if motor.Ra_ohm * mid + motor.V_brush_V * math.tanh(mid / motor.I_brush_A) > emf:
+        if resistance * mid + motor.V_brush_V * math.tanh(mid / motor.I_brush_A) > emf:
             hi = mid
         else:
             lo = mid

@@ -274,7 +274,7 @@ PRESET_DIR = Path(__file__).with_name("presets")
 def load_powertrain(path: str | Path) -> Powertrain:
     """Read and validate a powertrain TOML file, or a preset by name (``husky_24V``, ``hauler_48V_LFP``)."""
     path = Path(path)
-    if not path.exists() and path.suffix == "":
+    if not path.is_file() and path.suffix == "":       # a preset name (even if a folder has that name)
         candidate = PRESET_DIR / f"{path}.toml"
         if not candidate.is_file():
             names = sorted(p.stem for p in PRESET_DIR.glob("*.toml"))

@@ -22,7 +22,7 @@ from .components import (motor_friction, motor_torque, motor_torque_for, regener
                          steady_voltage, wheel_torque)
 
 # cause codes (per wheel): regeneration limits, then driving limits
-NONE, SPEED_FLOOR, MOTOR_CURRENT, CHOPPER_CURRENT, CHARGE_LIMIT, SOC_CEILING = 0, 1, 2, 3, 4, 5
+NONE, SPEED_FLOOR, MOTOR_CURRENT, CHOPPER_CURRENT, CHARGE_LIMIT, SOC_CEILING, OVERSPEED = 0, 1, 2, 3, 4, 5, 6
 DRIVE_MOTOR_CURRENT, DRIVE_CHOPPER_CURRENT, DRIVE_VOLTAGE, DISCHARGE_LIMIT, VOLTAGE_FLOOR, SOC_FLOOR = (
     11, 12, 13, 14, 15, 16)
 REGEN_LIMITS = {SPEED_FLOOR: "speed_floor", MOTOR_CURRENT: "motor_current", CHOPPER_CURRENT: "chopper_current",
@@ -33,6 +33,7 @@ CAUSE_TEXT = {
     CHOPPER_CURRENT: "regeneration limited by the chopper current limit",
     CHARGE_LIMIT: "regeneration limited by the battery charge acceptance",
     SOC_CEILING: "regeneration off: battery at its SOC ceiling",
+    OVERSPEED: "overspeed: the back-EMF exceeds the chopper's voltage range, the current is not controlled",
     DRIVE_MOTOR_CURRENT: "drive torque limited by the motor current limit",
     DRIVE_CHOPPER_CURRENT: "drive torque limited by the chopper current limit",
     DRIVE_VOLTAGE: "drive torque limited by the chopper voltage (duty x battery voltage)",
@@ -54,7 +55,7 @@ class Plan:
 
     @property
     def regen_limited(self) -> bool:
-        return any(b and NONE < c <= SOC_CEILING for b, c in zip(self.braking, self.cause))
+        return any(b and NONE < c <= SOC_CEILING for b, c in zip(self.braking, self.cause)) or OVERSPEED in self.cause
 
     @property
     def torque_limited(self) -> bool:
@@ -105,7 +106,7 @@ def make_plan(pt, pack, omega, tau_cmd, soc: float, v1: float, v2: float) -> Pla
         if braking:
             sign[s] = math.copysign(1.0, w)
             a = -sign[s] * i_req if -sign[s] * i_req > 0 else 0.0     # generating current magnitude
-            bounds = ((SPEED_FLOOR, regeneration_floor_current(w_m, m)), (MOTOR_CURRENT, m.I_max_A),
+            bounds = ((SPEED_FLOOR, regeneration_floor_current(w_m, m, c.R_on_ohm)), (MOTOR_CURRENT, m.I_max_A),
                       (CHOPPER_CURRENT, c.I_max_A))
         else:
             sign[s] = math.copysign(1.0, i_req) if i_req != 0 else 1.0
@@ -118,8 +119,7 @@ def make_plan(pt, pack, omega, tau_cmd, soc: float, v1: float, v2: float) -> Pla
                 if braking:
                     plan.lost[cause] += (_regen_wheel_torque(a, sign[s], w_m, m, g)
                                          - _regen_wheel_torque(bound, sign[s], w_m, m, g)) * abs(w)
-                if plan.cause[s] == NONE:
-                    plan.cause[s] = cause
+                plan.cause[s] = cause            # the tightest (last) cut is the one that binds
                 a = bound
         magnitude[s] = a
 
@@ -155,8 +155,15 @@ def make_plan(pt, pack, omega, tau_cmd, soc: float, v1: float, v2: float) -> Pla
             for s in (0, 1):
                 if not plan.braking[s] and magnitude[s] > 0:
                     magnitude[s] *= scale
-                    plan.cause[s] = cause if plan.cause[s] == NONE else plan.cause[s]
+                    plan.cause[s] = cause
     plan.i_ref = currents()
+    if soc <= b.soc_min:                     # an empty pack is flagged even without a drive request
+        for s in (0, 1):
+            if not plan.braking[s]:
+                plan.cause[s] = SOC_FLOOR
+    for s in (0, 1):     # beyond the duty range the bridge cannot hold the current (see model.motor_voltage)
+        if m.kt_Nm_per_A * abs(g.ratio * omega[s]) + m.V_brush_V > c.duty_max * emf:
+            plan.cause[s] = OVERSPEED
     for s in (0, 1):
         if plan.braking[s]:
             w_m = g.ratio * omega[s]
@@ -173,5 +180,4 @@ def _cut_regen(plan, magnitude, sign, omega, pt, scale, cause):
             plan.lost[cause] += (_regen_wheel_torque(magnitude[s], sign[s], w_m, m, g)
                                  - _regen_wheel_torque(magnitude[s] * scale, sign[s], w_m, m, g)) * abs(omega[s])
             magnitude[s] *= scale
-            if plan.cause[s] == NONE:
-                plan.cause[s] = cause
+            plan.cause[s] = cause

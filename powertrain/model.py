@@ -49,6 +49,33 @@ class Point:
     rates: tuple = field(default=())
 
 
+def motor_voltage(i, w_m, i_ref, braking, omega, v_bus, motor, chopper, gain):
+    """The H-bridge's terminal voltage as (coefficient of V_bus, offset) [1, V].
+
+    Feed-forward plus proportional current control, saturated at the duty
+    range (braking: never against the motion, no plugging). When the controller
+    asks for a voltage beyond the range on the side of the back-EMF (overspeed),
+    the bridge is switched off: the current decays, and the freewheeling diodes
+    clamp the terminals to the battery rails, so a back-EMF above V_bus drives an
+    uncontrolled regenerating current into the pack.
+    """
+    emf = motor.kt_Nm_per_A * w_m
+    v_cmd = (motor.Ra_ohm * i_ref + brush_drop(i_ref, motor) + emf      # feed-forward
+             + gain * (i_ref - i))                                        # + P current control
+    lo, hi = voltage_window(braking, omega, v_bus, chopper)
+    if lo <= v_cmd <= hi:
+        return 0.0, v_cmd
+    if (v_cmd > hi and emf > hi) or (v_cmd < lo and emf < lo):          # bridge off
+        v_off = motor.Ra_ohm * i + brush_drop(i, motor) + emf - gain * i
+        if v_off > v_bus:
+            return 1.0, 0.0
+        if v_off < -v_bus:
+            return -1.0, 0.0
+        return 0.0, v_off
+    bound = hi if v_cmd > hi else lo
+    return bound / v_bus, 0.0                                             # duty limit
+
+
 class PhysicalDrive:
     """Motor constants mode: dynamic armature currents under current (torque) control."""
 
@@ -67,16 +94,15 @@ class PhysicalDrive:
         for _ in range(2):   # bus voltage sets the duty limit; the load sets the bus voltage
             p0 = pt.P_aux_W + 2.0 * c.P_quiescent_W
             k = 0.0
-            volts = []
+            forms = []       # motor voltage as coefficient * V_bus + offset
             for s in (0, 1):
                 i, w_m, i_ref = x[s], g.ratio * omega[s], plan.i_ref[s]
-                v_cmd = (m.Ra_ohm * i_ref + brush_drop(i_ref, m) + m.kt_Nm_per_A * w_m  # feed-forward
-                         + gain * (i_ref - i))                                        # + P current control
-                lo, hi = voltage_window(plan.braking[s], omega[s], v_bus, c)
-                volts.append(min(max(v_cmd, lo), hi))
-                p0 += volts[-1] * i + c.R_on_ohm * i * i
-                k += abs(i) * c.t_sw_s * c.f_sw_Hz
+                form = motor_voltage(i, w_m, i_ref, plan.braking[s], omega[s], v_bus, m, c, gain)
+                forms.append(form)
+                p0 += form[1] * i + c.R_on_ohm * i * i
+                k += form[0] * i + abs(i) * c.t_sw_s * c.f_sw_Hz
             v_bus, current, feasible = pack.terminal(emf, p0, k)
+        volts = [a * v_bus + b for a, b in forms]
         di, tau_w, p_wheel, p_motor, p_chop, p_gear = [], [], 0.0, 0.0, 2.0 * c.P_quiescent_W, 0.0
         for s in (0, 1):
             i, w_m = x[s], g.ratio * omega[s]

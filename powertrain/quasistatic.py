@@ -93,9 +93,16 @@ class QuasiStaticDrive:
         v, i, feasible = pack.terminal(ocv - v1 - v2, chem_or_bus, 0.0)
         return v, i, feasible
 
+    def _aux(self) -> tuple[float, float]:
+        """(power drawn for the accessories [W], battery loss on it [W]); lumped: through eta_battery."""
+        if self.pt.mode == "lumped":
+            drawn = self.pt.P_aux_W / self.pt.lumped.eta_battery
+            return drawn, drawn - self.pt.P_aux_W
+        return self.pt.P_aux_W, 0.0
+
     def _load(self, torques, omega) -> float:
         """Total power drawn [W]: both wheels and the accessories."""
-        return self.pt.P_aux_W + sum(self._drive(tau_w, w)[0] for tau_w, w in zip(torques, omega))
+        return self._aux()[0] + sum(self._drive(tau_w, w)[0] for tau_w, w in zip(torques, omega))
 
     def plan(self, omega, tau_cmd, soc, v1, v2) -> control.Plan:
         pt, pack, b = self.pt, self.pack, self.pt.battery
@@ -151,6 +158,10 @@ class QuasiStaticDrive:
                         plan.cause[s] = cause if plan.cause[s] == control.NONE else plan.cause[s]
                 torques = scaled(False, factor)
         plan.tau_wheel = torques
+        if soc <= b.soc_min:
+            for s in (0, 1):
+                if not plan.braking[s]:
+                    plan.cause[s] = control.SOC_FLOOR
         for s in (0, 1):
             if plan.braking[s]:
                 plan.tau_brake[s] = max(abs(tau_cmd[s]) - abs(torques[s]), 0.0)
@@ -170,10 +181,11 @@ class QuasiStaticDrive:
         load = self._load(tau, omega)
         v, i, feasible = self._battery(load, soc, v1, v2)
         ocv = pack.ocv(soc)
-        if pt.mode == "lumped":
-            chem, loss_batt = load, lumped_batt
-            rates = (0.0, 0.0, -i / pack.capacity_C)
-            p_batt = load - loss_batt
+        if pt.mode == "lumped":      # an ideal source at OCV behind eta_battery: V = OCV, I = P_terminal / OCV
+            chem, loss_batt = load, lumped_batt + self._aux()[1]
+            rates = (0.0, 0.0, -(chem / ocv) / pack.capacity_C)
+            p_batt = chem - loss_batt
+            i = p_batt / ocv
         else:
             ichem = pack.chemical_current(i)
             chem = ocv * ichem

@@ -66,14 +66,26 @@ def unit_of(key: str) -> str:
     return "1"
 
 
+_USED = {"physical": ("motor", "gearbox", "chopper", "battery"), "map": ("gearbox", "battery"),
+         "lumped": ("lumped", "battery")}
+_UNUSED_IN_LUMPED = ("R0_ohm", "R1_ohm", "C1_F", "R2_ohm", "C2_F", "coulombic_efficiency")
+
+
 def parameter_variables(raw: dict) -> list[Variable]:
-    """Every scalar constant of the file (and the OCV table values) as a parameter."""
+    """Every scalar constant the file's mode uses (and the OCV table values) as a parameter.
+
+    Structural (fixed at build time): the mode, the pack topology, the OCV grid
+    and an efficiency map.
+    """
+    mode = raw.get("mode", "physical")
     params = [Variable("P_aux_W", "W", "constant accessory load", min=0.0)]
-    for section in ("motor", "gearbox", "chopper", "battery", "lumped"):
+    for section in _USED[mode]:
         for key, value in raw.get(section, {}).items():
             path = f"{section}.{key}"
             if key in ("cells_series", "cells_parallel", "ocv_soc"):
                 continue                       # structural: pack topology and the OCV grid
+            if mode == "lumped" and key in _UNUSED_IN_LUMPED:
+                continue
             if isinstance(value, list):
                 params += [Variable(f"{path}[{k}]", unit_of(key), f"{section} {key} at ocv_soc[{k}]", min=0.0)
                            for k in range(len(value))]

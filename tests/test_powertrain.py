@@ -50,8 +50,11 @@ def test_no_load_speed_from_duty_limit():
     below = settle(model(), (0.9 * w_nl, 0.9 * w_nl), (50.0, 50.0), t=0.1)
     above = settle(model(), (1.02 * w_nl, 1.02 * w_nl), (50.0, 50.0), t=0.1)
     assert below["tau_r0"] > 1.0 and below["cause_r"] == control.DRIVE_VOLTAGE
-    assert above["tau_r0"] < 0.05 * below["tau_r0"]
-    assert 5.5 < w_nl < 8.0                                   # 0.9-1.3 m/s with r = 0.165 m
+    w_m = 1.02 * w_nl * g.ratio                                # above no-load speed the bridge is off:
+    drag = g.ratio * (mo.T_coulomb_Nm * math.tanh(w_m / mo.w_coulomb_rad_s) + mo.b_viscous_Nm_s * w_m) / g.eta_backward
+    assert above["tau_r0"] == pytest.approx(-drag, rel=1e-3)   # only the drive's friction drag is left
+    assert above["cause_r"] == control.OVERSPEED
+    assert w_nl == pytest.approx(7.39, abs=0.01)              # 1.22 m/s with r = 0.165 m
 
 
 def test_efficiency_at_a_torque_and_speed():
@@ -73,6 +76,34 @@ def test_efficiency_at_a_torque_and_speed():
     assert 0.5 < eff < 0.8                                    # gear 0.8 x motor x chopper
 
 
+@pytest.mark.parametrize("omega, cmd", [(3.0, 20.0), (-3.0, -20.0), (3.0, -20.0), (-3.0, 20.0)])
+def test_four_quadrant_currents_by_hand(omega, cmd):
+    """Motoring forward/backward and braking forward/backward: the gearbox efficiency
+    divides when the motor drives the wheel and multiplies when the wheel drives the motor."""
+    m = model()
+    pt = m.pt
+    mo, g = pt.motor, pt.gearbox
+    out = settle(m, (omega, omega), (cmd, cmd), t=0.1)
+    w_m = g.ratio * omega
+    motoring = cmd * omega > 0
+    tau_m = cmd / (g.ratio * g.eta_forward) if motoring else cmd * g.eta_backward / g.ratio
+    friction = mo.T_coulomb_Nm * math.tanh(w_m / mo.w_coulomb_rad_s) + mo.b_viscous_Nm_s * w_m
+    i = (tau_m + friction) / mo.kt_Nm_per_A
+    assert out["i_r"] == pytest.approx(i, rel=1e-6)          # 7.454 A driving, 4.096 A braking
+    assert out["tau_r0"] == pytest.approx(cmd, rel=1e-6)
+    assert abs(out["i_r"]) == pytest.approx(7.454 if motoring else 4.096, abs=0.001)
+    assert (out["P_batt"] > pt.P_aux_W) == motoring            # braking recharges
+
+
+def test_overspeed_regenerates_uncontrolled_and_is_flagged():
+    """Above the no-load speed the back-EMF beats the battery: the diodes conduct."""
+    m = model()
+    out = settle(m, (10.0, 10.0), (20.0, 20.0), t=0.1)
+    assert out["cause_r"] == control.OVERSPEED and out["regen_limited"]
+    assert out["tau_r0"] < -50 and out["I_batt"] < -20          # brakes and charges although +20 was asked
+    assert sum("overspeed" in msg for msg in m.messages) == 1
+
+
 def test_regeneration_floor_speed():
     pt = load_powertrain("husky_24V")
     floor = regeneration_floor_speed(pt.motor, pt.gearbox)            # V_b / (ke G) = 0.23 rad/s
@@ -80,26 +111,37 @@ def test_regeneration_floor_speed():
     idle = settle(model(), (0.0, 0.0), (0.0, 0.0))["P_batt"]
     slow = settle(model(), (0.5 * floor, 0.5 * floor), (-20.0, -20.0))
     fast = settle(model(), (4 * floor, 4 * floor), (-20.0, -20.0))
-    assert slow["P_batt"] >= idle - 1e-9                       # below the floor nothing reaches the battery
+    chopper = load_powertrain("husky_24V").chopper
+    # below the floor nothing reaches the battery: it only pays the bridge's conduction losses
+    bridge = 2 * (chopper.R_on_ohm * slow["i_r"] ** 2 + slow["V_batt"] * abs(slow["i_r"]) * chopper.t_sw_s * chopper.f_sw_Hz)
+    assert slow["P_batt"] - idle == pytest.approx(bridge, rel=0.05)   # the bridge losses, nothing recovered
     assert fast["P_batt"] < idle - 1.0                         # above it, regeneration feeds the pack
     assert slow["cause_r"] == control.SPEED_FLOOR and slow["tau_brake_r0"] > 15.0
     assert slow["regen_limited"]
 
 
-def drive_cycle(m, h=0.01):
-    """Accelerate, cruise with a turn, brake back to rest (speeds imposed, as a vehicle would return)."""
+def drive_cycle(m, h=0.01, direction=1.0):
+    """Accelerate, cruise with a turn, brake back to rest (speeds imposed, as a vehicle would return).
+
+    Returns the outputs and the friction-brake energy sum(tau_brake |omega| h)."""
+    brake_energy = 0.0
     for k in range(900):
         t = k * h
-        w = min(4.0, 2.0 * t) if t < 5 else max(0.0, 4.0 - 2.0 * (t - 5.0))
+        w = direction * (min(4.0, 2.0 * t) if t < 5 else max(0.0, 4.0 - 2.0 * (t - 5.0)))
         tau = (25.0, 22.0) if t < 2 else ((8.0, 6.0) if t < 5 else (-18.0, -18.0))
-        m.step(h, (w, 0.9 * w), tau)
-    return m.outputs()
+        m.step(h, (w, 0.9 * w), (direction * tau[0], direction * tau[1]))
+        brake_energy += sum(b * abs(o) for b, o in zip(m.plan.tau_brake, (w, 0.9 * w))) * h
+    return m.outputs(), brake_energy
 
 
+@pytest.mark.parametrize("direction", [1.0, -1.0])
 @pytest.mark.parametrize("preset", ["husky_24V", "husky_24V_map", "hauler_48V_LFP", "lumped_chain"])
-def test_energy_closure(preset):
+def test_energy_closure(preset, direction):
     m = PowertrainModel(load_powertrain(preset))
-    out = drive_cycle(m)
+    out, brake_energy = drive_cycle(m, direction=direction)
+    # what regeneration lost to its limits is exactly what went to the friction brakes
+    lost = sum(v for k, v in out.items() if k.startswith("E_lost_"))
+    assert lost == pytest.approx(brake_energy, rel=1e-9, abs=1e-9)
     parts = (out["E_wheel"], out["E_loss_motor"], out["E_loss_chopper"], out["E_loss_gear"], out["E_loss_batt"],
              out["E_aux"], out["E_stored"])
     assert out["E_batt"] == pytest.approx(sum(parts), rel=1e-4)
@@ -122,6 +164,10 @@ def test_nearly_empty_pack_cuts_torque_and_flags_once():
     out = settle(m, (2.0, 2.0), (20.0, 20.0), t=0.2)
     assert out["torque_limited"] and out["cause_r"] == control.SOC_FLOOR
     assert abs(out["i_r"]) < 1e-3                              # no drive current: only friction drag is left
+    mo, g = m.pt.motor, m.pt.gearbox
+    w_m = g.ratio * 2.0
+    drag = g.ratio * (mo.T_coulomb_Nm * math.tanh(w_m / mo.w_coulomb_rad_s) + mo.b_viscous_Nm_s * w_m) / g.eta_backward
+    assert out["tau_r0"] == pytest.approx(-drag, rel=1e-3)     # back-driven: 1.087 N m
     assert sum("SOC floor" in msg for msg in m.messages) == 1   # logged once per episode
 
 
@@ -130,7 +176,7 @@ def test_charge_limit_caps_regenerated_current():
     out = settle(m, (5.0, 5.0), (-80.0, -80.0), t=0.1)        # ~17 A per motor, ~30 A into the pack
     expected = 20.0 * (0.95 - out["SOC"]) / (0.95 - 0.85)
     assert out["I_batt"] == pytest.approx(-expected, rel=2e-3)
-    assert out["cause_r"] in (control.CHARGE_LIMIT, control.MOTOR_CURRENT)
+    assert out["cause_r"] == control.CHARGE_LIMIT
     assert m.e_lost["charge_limit"] > 0 and out["tau_brake_r0"] > 0
 
 
