@@ -1,0 +1,76 @@
+"""Driver description (TOML) and validation.
+
+Layout (units in the key names)::
+
+    [cycle]                      # speed against time or distance, piecewise linear
+    basis = "distance"           # "time" (x in s) or "distance" (x in m)
+    x = [0.0, 5.0, 60.0, 70.0]
+    speed_m_s = [0.0, 0.8, 0.8, 0.0]
+    [route]                      # a polyline to follow by pure pursuit; or [yaw] below
+    points = [[0.0, 0.0], [60.0, 0.0]]
+    [yaw]                        # yaw-rate profile against time, used when there is no route
+    time_s = [0.0]
+    rate_rad_s = [0.0]
+    [controller]
+    wheel_radius_m, mass_kg, resistance_N, kp_speed_N_s_per_m, ki_speed_N_per_m, kp_yaw_Nm_s,
+    tau_max_Nm, lookahead_min_m, lookahead_gain_s
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from gnt_fmu.validation import ConfigError, fmt, number, number_list, read_toml, table, unknown_keys
+
+from .driver import DriverSpec
+
+CONTROLLER = {"wheel_radius_m": ("wheel_radius", "> 0"), "mass_kg": ("mass", "> 0"),
+              "resistance_N": ("resistance", ">= 0"), "kp_speed_N_s_per_m": ("kp_speed", ">= 0"),
+              "ki_speed_N_per_m": ("ki_speed", ">= 0"), "kp_yaw_Nm_s": ("kp_yaw", ">= 0"),
+              "tau_max_Nm": ("tau_max", "> 0"), "lookahead_min_m": ("lookahead_min", "> 0"),
+              "lookahead_gain_s": ("lookahead_gain", ">= 0")}
+
+
+def driver_from_dict(raw: dict, name: str = "") -> DriverSpec:
+    problems: list[str] = []
+    unknown_keys(problems, "", raw, ("cycle", "route", "yaw", "controller"))
+    cycle = table(problems, raw, "cycle")
+    unknown_keys(problems, "cycle.", cycle, ("basis", "x", "speed_m_s"))
+    basis = cycle.get("basis", "time")
+    if basis not in ("time", "distance"):
+        problems.append(f"cycle.basis = {fmt(basis)}: must be 'time' or 'distance'")
+    xs = number_list(problems, "cycle.x", cycle.get("x"), None, ">= 0", each="point")
+    vs = number_list(problems, "cycle.speed_m_s", cycle.get("speed_m_s"), len(xs) if xs else None, "finite",
+                     each="cycle.x point")
+    if xs is not None and (len(xs) < 2 or np.any(np.diff(xs) < 0)):
+        problems.append(f"cycle.x = {fmt(xs)}: must not decrease, with >= 2 points")
+    route = table(problems, raw, "route")
+    unknown_keys(problems, "route.", route, ("points",))
+    points = route.get("points", [])
+    if points and (not isinstance(points, list) or any(not isinstance(p, list) or len(p) != 2 for p in points)
+                   or len(points) < 2):
+        problems.append("route.points: must be a list of >= 2 [x, y] pairs [m]")
+        points = []
+    yaw = table(problems, raw, "yaw")
+    unknown_keys(problems, "yaw.", yaw, ("time_s", "rate_rad_s"))
+    yaw_t = number_list(problems, "yaw.time_s", yaw.get("time_s", [0.0]), None, ">= 0", each="point")
+    yaw_r = number_list(problems, "yaw.rate_rad_s", yaw.get("rate_rad_s", [0.0]), len(yaw_t) if yaw_t else None,
+                        "finite", each="yaw.time_s point")
+    ctrl = table(problems, raw, "controller")
+    unknown_keys(problems, "controller.", ctrl, tuple(CONTROLLER))
+    values = {}
+    for key, (field, rule) in CONTROLLER.items():
+        if key in ctrl:
+            v = number(problems, f"controller.{key}", ctrl[key], rule)
+            if v is not None:
+                values[field] = v
+    if problems:
+        raise ConfigError(problems, source=name or None, what="driver description")
+    return DriverSpec(cycle_x=tuple(xs), cycle_speed=tuple(vs), cycle_basis=basis,
+                      route=tuple(tuple(map(float, p)) for p in points), yaw_time=tuple(yaw_t),
+                      yaw_rate=tuple(yaw_r), **values)
+
+
+def load_driver(path: str | Path) -> DriverSpec:
+    return driver_from_dict(read_toml(Path(path), "driver"), name=str(path))
