@@ -86,13 +86,18 @@ class Driver:
         if self._route is None:
             return float(np.interp(self.state.time, spec.yaw_time, spec.yaw_rate))
         route, s_grid = self._route, self._route_s
-        # progress along the route: closest point ahead of the last one
-        start = self.state.route_index
-        window = route[start:min(start + 20, len(route))]
-        d = np.hypot(window[:, 0] - x, window[:, 1] - y)
-        self.state.route_index = start + int(np.argmin(d))
+        # progress along the route: the closest point on the segments from the current one on
+        best, best_d = self.state.route_index, float("inf")
+        for k in range(self.state.route_index, min(self.state.route_index + 10, len(route) - 1)):
+            a, b = route[k], route[k + 1]
+            ab = b - a
+            u = float(np.clip(np.dot((x, y) - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0))
+            d = math.hypot(*(a + u * ab - (x, y)))
+            if d < best_d - 1e-9:
+                best, best_d, s_now = k, d, s_grid[k] + u * math.sqrt(np.dot(ab, ab))
+        self.state.route_index = best
         lookahead = max(spec.lookahead_min, spec.lookahead_gain * abs(v))
-        s_target = s_grid[self.state.route_index] + lookahead
+        s_target = s_now + lookahead
         tx = float(np.interp(s_target, s_grid, route[:, 0]))
         ty = float(np.interp(s_target, s_grid, route[:, 1]))
         alpha = math.atan2(ty - y, tx - x) - psi

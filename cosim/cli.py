@@ -1,0 +1,70 @@
+"""``gnt-cosim``: run a co-simulation scenario.
+
+Usage (this form is a contract)::
+
+    gnt-cosim run [SCENARIO.toml] -o DIR      # without a scenario: the default scenario
+
+Writes ``DIR/results.csv`` (every output of every FMU as ``fmu.output`` columns,
+written as it goes), ``DIR/summary.json``, PNG plots and ``DIR/fmus/``. Exit
+status: 0 done, 2 bad scenario, 3 an FMU failed (results up to then are kept).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="gnt-cosim", description="Co-simulation of driver, powertrain and GNT.",
+                                     epilog="Example: gnt-cosim run -o out/default")
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a scenario")
+    run.add_argument("scenario", nargs="?", default=None, help="scenario TOML (default: the default scenario)")
+    run.add_argument("-o", "--output", required=True, metavar="DIR")
+    run.add_argument("--step", type=float, default=None, help="communication step [s] (overrides the scenario)")
+    run.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None)
+    run.add_argument("--no-plots", action="store_true")
+    run.add_argument("--quiet", action="store_true")
+    args = parser.parse_args(argv)
+    from gnt_fmu.validation import ConfigError
+
+    from . import master
+    from .scenario import load_scenario
+    from .summary import summarize
+
+    try:
+        scenario = load_scenario(args.scenario)
+    except ConfigError as exc:
+        print(f"gnt-cosim: error: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.output)
+    try:
+        fmus = master.build_fmus(scenario, out / "fmus")
+    except (ConfigError, RuntimeError) as exc:
+        print(f"gnt-cosim: error: {exc}", file=sys.stderr)
+        return 2
+    result = master.run(scenario, fmus, out / "results.csv", progress=not args.quiet, step=args.step,
+                        coupling=args.coupling)
+    if not result.completed:
+        print(f"gnt-cosim: stopped: {result.message}\n(results up to t = {result.t_end:.6g} s are in "
+              f"{out / 'results.csv'})", file=sys.stderr)
+        return 3
+    summary = summarize(result.final, result.initial)
+    summary.update(wall_time_s=result.wall_time_s, real_time_factor=scenario.t_end / result.wall_time_s,
+                   step_s=args.step or scenario.step, coupling=args.coupling or scenario.coupling)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if not args.no_plots:
+        from .plots import write_plots
+
+        write_plots(out / "results.csv", summary, scenario, out)
+    if not args.quiet:
+        print(f"distance {summary['distance_m']:.1f} m, E_batt {summary['E_batt_J']:.0f} J, "
+              f"E_regen_batt {summary['E_regen_batt_J']:.0f} J, {summary['Wh_per_km']:.2f} Wh/km, "
+              f"energy closure {summary['energy_closure_rel_error']:.2e}; wrote {out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,71 @@
+"""Scenario description: which vehicle, powertrain and driver, and the co-simulation settings.
+
+Layout (paths relative to the scenario file; vehicle and powertrain may be preset names)::
+
+    [files]
+    vehicle = "husky_G2T"
+    powertrain = "husky_24V"
+    driver = "field_driver.toml"
+    [simulation]
+    t_end_s = 120.0              # end time [s]
+    step_s = 0.01                # communication step [s]
+    coupling = "gauss-seidel"    # causal order driver -> powertrain -> vehicle; or "jacobi"
+    output_interval_s = 0.1      # results file sampling [s]
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from gnt_fmu.validation import ConfigError, fmt, number, read_toml, table, unknown_keys
+
+SCENARIO_DIR = Path(__file__).with_name("scenarios")
+COUPLINGS = ("gauss-seidel", "jacobi")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    vehicle: str
+    powertrain: str
+    driver: Path
+    t_end: float
+    step: float
+    coupling: str
+    output_interval: float
+    name: str
+
+
+def _resolve(base: Path, value: str) -> str:
+    candidate = base / value
+    return str(candidate) if candidate.is_file() else value      # else a preset name
+
+
+def scenario_from_dict(raw: dict, base: Path, name: str = "") -> Scenario:
+    problems: list[str] = []
+    unknown_keys(problems, "", raw, ("files", "simulation"))
+    files = table(problems, raw, "files")
+    unknown_keys(problems, "files.", files, ("vehicle", "powertrain", "driver"))
+    for key in ("vehicle", "powertrain", "driver"):
+        if not isinstance(files.get(key), str):
+            problems.append(f"files.{key} = {fmt(files.get(key))}: must name a file (or a preset)")
+    sim = table(problems, raw, "simulation")
+    unknown_keys(problems, "simulation.", sim, ("t_end_s", "step_s", "coupling", "output_interval_s"))
+    t_end = number(problems, "simulation.t_end_s", sim.get("t_end_s", 60.0), "> 0")
+    step = number(problems, "simulation.step_s", sim.get("step_s", 0.01), "> 0")
+    interval = number(problems, "simulation.output_interval_s", sim.get("output_interval_s", 0.1), "> 0")
+    coupling = sim.get("coupling", "gauss-seidel")
+    if coupling not in COUPLINGS:
+        problems.append(f"simulation.coupling = {fmt(coupling)}: must be one of {', '.join(COUPLINGS)}")
+    driver = base / files.get("driver", "") if isinstance(files.get("driver"), str) else None
+    if driver is not None and not driver.is_file():
+        problems.append(f"files.driver = {fmt(files['driver'])}: file not found ({driver})")
+    if problems:
+        raise ConfigError(problems, source=name or None, what="scenario")
+    return Scenario(vehicle=_resolve(base, files["vehicle"]), powertrain=_resolve(base, files["powertrain"]),
+                    driver=driver, t_end=t_end, step=step, coupling=coupling, output_interval=interval, name=name)
+
+
+def load_scenario(path: str | Path | None = None) -> Scenario:
+    """Read a scenario file; without a path, the default scenario."""
+    path = Path(path) if path else SCENARIO_DIR / "default.toml"
+    return scenario_from_dict(read_toml(path, "scenario"), path.parent, name=str(path))

@@ -1,0 +1,42 @@
+"""Energy summary of a co-simulation run (``summary.json``; its key names are a contract).
+
+``energy_closure_rel_error``: energy drawn from the battery minus (work against
+drag, rolling resistance and gravity + change of kinetic energy + every
+electrical and mechanical loss + friction-brake heat + stored electrical
+energy), relative to the energy drawn. Gravity and kinetic energy come from
+the vehicle, the electrical side from the powertrain; what is left is the
+co-simulation's coupling error.
+"""
+from __future__ import annotations
+
+LOSSES = {   # summary key -> result column
+    "loss_motor_J": "powertrain.E_loss_motor", "loss_chopper_J": "powertrain.E_loss_chopper",
+    "loss_gear_J": "powertrain.E_loss_gear", "loss_battery_J": "powertrain.E_loss_batt",
+    "loss_aux_J": "powertrain.E_aux", "loss_drag_J": "gnt.E_drag", "loss_rolling_J": "gnt.E_roll",
+    "loss_brake_J": "gnt.E_brake",
+}
+
+
+def summarize(final: dict, initial: dict) -> dict:
+    e_batt = final["powertrain.E_batt"]
+    distance = final["driver.distance"]
+    d_ke = final["gnt.KE"] - initial.get("gnt.KE", 0.0)
+    d_pe = final["gnt.PE"] - initial.get("gnt.PE", 0.0)
+    losses = {key: final[column] for key, column in LOSSES.items()}
+    accounted = sum(losses.values()) + d_ke + d_pe + final["powertrain.E_stored"]
+    out = {
+        "E_batt_J": e_batt,
+        "E_regen_batt_J": final["powertrain.E_regen_batt"],
+        "distance_m": distance,
+        "Wh_per_km": (e_batt / 3600.0) / (distance / 1000.0) if distance > 0 else float("nan"),
+        "energy_closure_rel_error": (e_batt - accounted) / e_batt if e_batt else float("nan"),
+        "delta_KE_J": d_ke,
+        "delta_PE_J": d_pe,
+        "E_stored_J": final["powertrain.E_stored"],
+        "wheel_work_powertrain_J": final["powertrain.E_wheel"],
+        "wheel_work_vehicle_J": final["gnt.E_mech"],
+        "final_SOC": final["powertrain.SOC"],
+        "E_lost_regen_limits_J": {k.split("E_lost_")[1]: v for k, v in final.items() if "E_lost_" in k},
+    }
+    out.update(losses)
+    return out
