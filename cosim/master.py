@@ -4,9 +4,11 @@ Coupling (fixed communication step ``h``, time ``t_k = t0 + k h``):
 
 * ``gauss-seidel`` (default), in causal order: the driver reads the vehicle's
   pose and speed at ``t_k`` and steps (its torque requests hold over the
-  step); the powertrain reads those requests and the wheel speeds at ``t_k``
-  and steps (its wheel and brake torques are the values at ``t_{k+1}``); the
-  vehicle reads them and steps to ``t_{k+1}``.
+  step); the powertrain reads those requests and the wheel speeds, linearly
+  extrapolated to the middle of the step (``w_k + (w_k - w_{k-1}) / 2``, so that
+  the power it delivers over the step matches the power the vehicle receives
+  to second order), and steps (its wheel and brake torques are the values at
+  ``t_{k+1}``); the vehicle reads them and steps to ``t_{k+1}``.
 * ``jacobi``: every FMU reads the others' outputs at ``t_k``, then all step.
 
 Why the explicit loop is stable: the motor's torque falls with speed (back-EMF
@@ -163,6 +165,7 @@ def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = Tru
         outputs = {name: _call(c, t, "fmi2GetReal", c.outputs) for name, c in components.items()}
         initial = _flatten(outputs)
         every = max(1, int(round(scenario.output_interval / h)))
+        previous = {key: dict(values) for key, values in outputs.items()}
         n_steps = int(round(scenario.t_end / h))
         show = Progress(scenario.t_end, progress)
         results_csv.parent.mkdir(parents=True, exist_ok=True)
@@ -183,12 +186,15 @@ def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = Tru
                                   communicationStepSize=h)
                         outputs = {name: _call(c, t + h, "fmi2GetReal", c.outputs) for name, c in components.items()}
                     else:
+                        at_start = {key: dict(values) for key, values in outputs.items()}
                         for name in ORDER:
                             comp = components[name]
-                            _exchange(components, outputs, name)
+                            _exchange(components, outputs, name, previous)
                             _call(comp, t, "fmi2DoStep", comp.fmu.doStep, currentCommunicationPoint=t,
                                   communicationStepSize=h)
                             outputs[name] = _call(comp, t + h, "fmi2GetReal", comp.outputs)
+                    if coupling != "jacobi":
+                        previous = at_start           # outputs at t_{k-1} for the next extrapolation
                     if (k + 1) % every == 0 or k + 1 == n_steps:
                         writer.writerow(_row((k + 1) * h, outputs, columns))
                         if (k + 1) % (every * 50) == 0:
@@ -218,8 +224,18 @@ def _call(comp: Component, t: float, what: str, function, *args, **kwargs):
                          f"{STATUS[getattr(exc, 'status', 3)]}. FMU log: {log}") from None
 
 
-def _exchange(components, outputs, target: str) -> None:
-    values = {inp: outputs[src][out] for src, out, dst, inp in CONNECTIONS if dst == target}
+EXTRAPOLATED = {("gnt", "omega_r0"), ("gnt", "omega_l0")}   # to mid-step for the powertrain
+
+
+def _exchange(components, outputs, target: str, previous: dict | None = None) -> None:
+    values = {}
+    for src, out, dst, inp in CONNECTIONS:
+        if dst != target:
+            continue
+        value = outputs[src][out]
+        if previous is not None and (src, out) in EXTRAPOLATED:
+            value += 0.5 * (value - previous[src][out])
+        values[inp] = value
     comp = components[target]
     _call(comp, 0.0, "fmi2SetReal", comp.set_reals, values)
 

@@ -1,0 +1,103 @@
+"""The co-simulation as a user runs it: gnt-cosim run on a short scenario, summary keys,
+energy closure across the system, a failing FMU mid-run, and the coupling schemes."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from gnt_fmu.results import read_csv
+
+SHORT_DRIVER = """
+[cycle]
+basis = "time"
+x = [0.0, 3.0, 8.0, 9.0, 12.0]
+speed_m_s = [0.0, 1.0, 1.0, 0.0, 0.0]
+[route]
+points = [[0.0, 0.0], [6.0, 0.0], [12.0, 2.0]]
+[controller]
+wheel_radius_m = 0.165
+mass_kg = 130.0
+resistance_N = 30.0
+kp_speed_N_s_per_m = 400.0
+ki_speed_N_per_m = 200.0
+kp_yaw_Nm_s = 20.0
+tau_max_Nm = 55.0
+"""
+
+
+def scenario(tmp_path, driver=SHORT_DRIVER, t_end=12.0, extra=""):
+    (tmp_path / "driver.toml").write_text(driver)
+    path = tmp_path / "scenario.toml"
+    path.write_text(f"""[files]
+vehicle = "husky_G2T"
+powertrain = "husky_24V"
+driver = "driver.toml"
+[simulation]
+t_end_s = {t_end}
+step_s = 0.01
+output_interval_s = 0.1
+{extra}
+""")
+    return path
+
+
+def gnt_cosim(*args):
+    return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], capture_output=True, text=True,
+                          timeout=900)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("cosim")
+    out = tmp / "out"
+    proc = gnt_cosim("run", scenario(tmp), "-o", out, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    return out
+
+
+def test_summary_contract_and_closure(short_run):
+    summary = json.loads((short_run / "summary.json").read_text())
+    for key in ("E_batt_J", "E_regen_batt_J", "distance_m", "Wh_per_km", "energy_closure_rel_error"):
+        assert key in summary
+    losses = [k for k in summary if k.startswith("loss_") and k.endswith("_J")]
+    assert {"loss_motor_J", "loss_chopper_J", "loss_gear_J", "loss_battery_J", "loss_aux_J", "loss_drag_J",
+            "loss_rolling_J", "loss_brake_J"} <= set(losses)
+    assert abs(summary["energy_closure_rel_error"]) < 1e-3            # the whole system closes to 0.1 %
+    assert summary["distance_m"] == pytest.approx(7.0, abs=0.15)        # the cycle: 1.5 + 5 + 0.5 m
+    assert summary["E_regen_batt_J"] > 0                               # the stop regenerates
+    assert summary["Wh_per_km"] == pytest.approx(summary["E_batt_J"] / 3.6 / summary["distance_m"], rel=1e-12)
+
+
+def test_results_columns_and_tracking(short_run):
+    r = read_csv(short_run / "results.csv")
+    for column in ("time", "gnt.v0", "gnt.x0", "powertrain.SOC", "powertrain.V_batt", "driver.tau_cmd_r",
+                   "powertrain.regen_limited"):
+        assert column in r
+    cruise = (r["time"] > 5) & (r["time"] < 8)
+    assert abs(r["gnt.v0"][cruise] - 1.0).max() < 0.05                # the driver holds the cycle
+    assert r["gnt.v0"][-1] < 0.02 and r["gnt.y0"][-1] > 0.2            # stopped, after the turn
+    for png in ("path", "speed", "torques_speeds", "power", "battery", "losses", "summary"):
+        assert (short_run / f"{png}.png").stat().st_size > 10_000
+
+
+def test_failing_fmu_stops_with_message_and_keeps_results(tmp_path):
+    """Reversing while turning makes the trailers jackknife: the GNT FMU returns Discard mid-run."""
+    driver = SHORT_DRIVER.replace("speed_m_s = [0.0, 1.0, 1.0, 0.0, 0.0]", "speed_m_s = [0.0, -1.0, -1.0, 0.0, 0.0]")
+    driver = driver.replace("[route]\npoints = [[0.0, 0.0], [6.0, 0.0], [12.0, 2.0]]\n",
+                            "[yaw]\ntime_s = [0.0, 2.0, 2.5]\nrate_rad_s = [0.0, 0.0, 0.8]\n")
+    out = tmp_path / "out"
+    proc = gnt_cosim("run", scenario(tmp_path, driver=driver), "-o", out, "--quiet", "--no-plots")
+    assert proc.returncode == 3
+    assert "gnt FMU failed at t = " in proc.stderr and "jackknife" in proc.stderr
+    r = read_csv(out / "results.csv")
+    assert 0 < r["time"][-1] < 12.0 and len(r["time"]) > 5
+
+
+def test_bad_scenario_is_reported(tmp_path):
+    path = scenario(tmp_path, extra='coupling = "magic"')
+    proc = gnt_cosim("run", path, "-o", tmp_path / "o")
+    assert proc.returncode == 2
+    assert "simulation.coupling = 'magic': must be one of gauss-seidel, jacobi" in proc.stderr
