@@ -5,7 +5,8 @@ Usage (this form is a contract)::
     gnt-cosim run [SCENARIO.toml] -o DIR      # without a scenario: the default scenario
 
 Writes ``DIR/results.csv`` (every output of every FMU as ``fmu.output`` columns,
-written as it goes), ``DIR/summary.json``, PNG plots and ``DIR/fmus/``. Exit
+written as it goes), ``DIR/summary.json``, PNG plots, ``DIR/fmus/`` and
+``DIR/system.ssp`` (SSP 1.0: the FMUs and their connections). Exit
 status: 0 done, 2 bad scenario, 3 an FMU failed (results up to then are kept).
 """
 from __future__ import annotations
@@ -45,6 +46,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, RuntimeError) as exc:
         print(f"gnt-cosim: error: {exc}", file=sys.stderr)
         return 2
+    from .ssp import export_ssp
+
+    export_ssp(fmus, out / "system.ssp")          # the same loop for SSP tools (fmpy.ssp and others)
     result = master.run(scenario, fmus, out / "results.csv", progress=not args.quiet, step=args.step,
                         coupling=args.coupling)
     if not result.completed:

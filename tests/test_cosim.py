@@ -29,6 +29,7 @@ tau_max_Nm = 55.0
 
 
 def scenario(tmp_path, driver=SHORT_DRIVER, t_end=12.0, extra=""):
+    """A short scenario next to its driver file; the run directory is tmp_path/out."""
     (tmp_path / "driver.toml").write_text(driver)
     path = tmp_path / "scenario.toml"
     path.write_text(f"""[files]
@@ -101,3 +102,44 @@ def test_bad_scenario_is_reported(tmp_path):
     proc = gnt_cosim("run", path, "-o", tmp_path / "o")
     assert proc.returncode == 2
     assert "simulation.coupling = 'magic': must be one of gauss-seidel, jacobi" in proc.stderr
+
+
+def test_ssp_export_runs_in_fmpy_close_to_the_master(short_run, tmp_path):
+    """FMPy's SSP simulator (fixed-step Jacobi, connectors starting at 0) against the master's Jacobi run."""
+    from dataclasses import replace
+
+    from fmpy.ssp.simulation import simulate_ssp
+
+    from cosim import master
+    from cosim.scenario import load_scenario
+
+    ssp = short_run / "system.ssp"
+    assert ssp.is_file()
+    res = simulate_ssp(str(ssp), stop_time=6.0, step_size=0.01)
+    fmus = {"gnt": short_run / "fmus/gnt/GNTVehicle.fmu", "powertrain": short_run / "fmus/powertrain/Powertrain.fmu",
+            "driver": short_run / "fmus/driver/Driver.fmu"}
+    scenario = replace(load_scenario(short_run.parent / "scenario.toml"), t_end=6.0)
+    ours = master.run(scenario, fmus, tmp_path / "jacobi.csv", progress=False, coupling="jacobi")
+    assert ours.completed
+    assert res["gnt.x0"][-1] == pytest.approx(ours.final["gnt.x0"], rel=5e-3)      # 4.5 m after 6 s
+    assert res["powertrain.SOC"][-1] == pytest.approx(ours.final["powertrain.SOC"], rel=1e-5)
+    assert ours.final["gnt.x0"] > 4.0
+
+
+def test_coupling_converges_as_the_step_shrinks(short_run, tmp_path):
+    """Gauss-Seidel at 20, 10 and 5 ms against 2.5 ms: the error falls with the step."""
+    from dataclasses import replace
+
+    from cosim import master
+    from cosim.scenario import load_scenario
+
+    fmus = {"gnt": short_run / "fmus/gnt/GNTVehicle.fmu", "powertrain": short_run / "fmus/powertrain/Powertrain.fmu",
+            "driver": short_run / "fmus/driver/Driver.fmu"}
+    scenario = replace(load_scenario(short_run.parent / "scenario.toml"), t_end=4.0, output_interval=0.1)
+    finals = {h: master.run(scenario, fmus, tmp_path / f"r{h}.csv", progress=False, step=h).final
+              for h in (0.02, 0.01, 0.005, 0.0025)}
+    ref = finals[0.0025]
+    errors = [abs(finals[h]["powertrain.E_batt"] - ref["powertrain.E_batt"]) / ref["powertrain.E_batt"]
+              for h in (0.02, 0.01, 0.005)]
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[1] < 5e-3                                               # 10 ms: energy within 0.5 %
