@@ -73,12 +73,29 @@ class Environment:
 
 
 @dataclass(frozen=True)
+class TerrainArea:
+    """A terrain type over an axis-aligned rectangle: its rolling-resistance coefficient."""
+
+    type: str
+    mu_rr: float                         # 1
+    x: tuple[float, float]               # m, [x_min, x_max]
+    y: tuple[float, float]               # m, [y_min, y_max]
+
+
+@dataclass(frozen=True)
 class TerrainSpec:
-    """Terrain as written in the file; :mod:`gnt_fmu.terrain` turns it into a field."""
+    """Terrain as written in the file; :mod:`gnt_fmu.terrain` turns it into a field.
+
+    ``mu_rr`` applies where no area does; later areas take precedence; the
+    transition between types is smooth over ``smoothing`` [m] (no chattering of
+    an error-controlled integrator at a border).
+    """
 
     mu_rr: tuple[float, ...]            # 1, one value per segment
     slope: tuple[float, float] = (0.0, 0.0)   # 1, [dh/dx, dh/dy]
     heightmap: Path | None = None       # CSV of a gridded height field [m]
+    areas: tuple = ()                   # TerrainArea, in order of precedence
+    smoothing: float = 0.5              # m
 
 
 @dataclass(frozen=True)
@@ -175,7 +192,7 @@ def _environment(problems: list[str], raw: dict) -> Environment:
 
 def _terrain(problems: list[str], raw: dict, n_segments: int, base_dir: Path | None) -> TerrainSpec:
     table = _table(problems, raw, "terrain")
-    _unknown_keys(problems, "terrain.", table, ("mu_rr", "slope", "heightmap"))
+    _unknown_keys(problems, "terrain.", table, ("mu_rr", "slope", "heightmap", "areas", "smoothing"))
     mu = table.get("mu_rr", 0.0)
     if isinstance(mu, list):
         mu_list = _number_list(problems, "terrain.mu_rr", mu, n_segments, ">= 0") or [0.0] * n_segments
@@ -200,7 +217,31 @@ def _terrain(problems: list[str], raw: dict, n_segments: int, base_dir: Path | N
                     read_heightmap(heightmap, name)
                 except HeightMapError as exc:
                     problems.append(str(exc))
-    return TerrainSpec(mu_rr=tuple(mu_list), slope=tuple(slope or (0.0, 0.0)), heightmap=heightmap)
+    areas = []
+    raw_areas = table.get("areas", [])
+    if not isinstance(raw_areas, list):
+        problems.append(f"terrain.areas = {_fmt(raw_areas)}: must be a list of [[terrain.areas]] tables")
+        raw_areas = []
+    for k, area in enumerate(raw_areas):
+        path = f"terrain.areas[{k}]"
+        if not isinstance(area, dict):
+            problems.append(f"{path} = {_fmt(area)}: must be a table")
+            continue
+        _unknown_keys(problems, f"{path}.", area, ("type", "mu_rr", "x", "y"))
+        kind = area.get("type", f"area {k}")
+        if not isinstance(kind, str):
+            problems.append(f"{path}.type = {_fmt(kind)}: must be a name")
+        mu_area = _number(problems, f"{path}.mu_rr", area.get("mu_rr"), ">= 0")
+        xs = _number_list(problems, f"{path}.x", area.get("x"), 2, "finite", each="bound, [x_min, x_max]")
+        ys = _number_list(problems, f"{path}.y", area.get("y"), 2, "finite", each="bound, [y_min, y_max]")
+        for name, bounds in (("x", xs), ("y", ys)):
+            if bounds is not None and not bounds[0] < bounds[1]:
+                problems.append(f"{path}.{name} = {_fmt(bounds)}: must be [min, max] with min < max")
+        if None not in (mu_area, xs, ys) and isinstance(kind, str):
+            areas.append(TerrainArea(kind, mu_area, tuple(xs), tuple(ys)))
+    smoothing = _number(problems, "terrain.smoothing", table.get("smoothing", 0.5), "> 0")
+    return TerrainSpec(mu_rr=tuple(mu_list), slope=tuple(slope or (0.0, 0.0)), heightmap=heightmap,
+                       areas=tuple(areas), smoothing=smoothing or 0.5)
 
 
 def _initial(problems: list[str], raw: dict, n_segments: int) -> InitialState:
@@ -307,9 +348,13 @@ def vehicle_to_dict(vehicle: Vehicle) -> dict:
     A height map is written as its path; ``vehicle_from_dict(vehicle_to_dict(v))``
     gives an equal vehicle.
     """
-    terrain = {"mu_rr": list(vehicle.terrain.mu_rr), "slope": list(vehicle.terrain.slope)}
+    terrain = {"mu_rr": list(vehicle.terrain.mu_rr), "slope": list(vehicle.terrain.slope),
+               "smoothing": vehicle.terrain.smoothing}
     if vehicle.terrain.heightmap is not None:
         terrain["heightmap"] = str(vehicle.terrain.heightmap)
+    if vehicle.terrain.areas:
+        terrain["areas"] = [{"type": a.type, "mu_rr": a.mu_rr, "x": list(a.x), "y": list(a.y)}
+                            for a in vehicle.terrain.areas]
     init = vehicle.initial
     return {
         "environment": {"g": vehicle.environment.g, "rho_air": vehicle.environment.rho_air},

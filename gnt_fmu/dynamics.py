@@ -69,13 +69,14 @@ class ReducedEquations:
         return np.array(((self.m11, self.m12), (self.m12, self.m22)))
 
 
-def reduced_equations(params, tw, grads) -> ReducedEquations:
+def reduced_equations(params, tw, grads, mus) -> ReducedEquations:
     """Assemble eq. 4.78 in one pass over the segments (Kane's method, see module doc).
 
     ``params``: :class:`gnt_fmu.model.ModelParameters`; ``tw``:
     :class:`gnt_fmu.kinematics.ChainTwists`; ``grads``: per segment the height
     gradients at the CoM, right and left wheel and the wheels' cos(slope), see
-    :meth:`gnt_fmu.terrain.HeightField.segment_gradients`.
+    :meth:`gnt_fmu.terrain.HeightField.segment_gradients`; ``mus``: per segment the
+    rolling-resistance coefficients under the right and left wheel.
     """
     m11 = m12 = m22 = 0.0
     c1 = c2 = g1 = g2 = q1 = q2 = 0.0
@@ -93,7 +94,8 @@ def reduced_equations(params, tw, grads) -> ReducedEquations:
         half_load = params.half_axle_loads[i]
         gw, gv = forces.gravity(params.m[i], params.m_w[i], a, b, g, tw.cos[i], tw.sin[i],
                                 grad_com, grad_r, grad_l)
-        rw, rv, pr = forces.rolling_resistance(params.mu_rr[i], half_load * cos_r, half_load * cos_l, b, w, v,
+        mu_r, mu_l = mus[i]
+        rw, rv, pr = forces.rolling_resistance(mu_r, mu_l, half_load * cos_r, half_load * cos_l, b, w, v,
                                                v_eps_roll)
         dw, dv, pd, fd = forces.aerodynamic_drag(params.drag_coef[i], a, w, v, v_eps_drag)
         # projection with K_i^T (eq. 4.74-4.77 in O(N) form)

@@ -56,16 +56,17 @@ def gravity(m, m_w, a, b, g, cos, sin, grad_com, grad_right, grad_left):
     return a * f_n + b * (fr_t - fl_t), f_t + fr_t + fl_t
 
 
-def rolling_resistance(mu_rr, normal_right, normal_left, b, w, v, v_eps):
-    """Rolling resistance at both wheels: ``F = -mu_rr N tanh(v_wheel / v_eps)``.
+def rolling_resistance(mu_right, mu_left, normal_right, normal_left, b, w, v, v_eps):
+    """Rolling resistance at both wheels: ``F = -mu_rr N tanh(v_wheel / v_eps)``, each wheel
+    with the coefficient of the terrain under it.
 
     ``N`` [N] is the wheel's normal load (half the static axle load times
     cos(slope) at the wheel); the tanh is a smooth sign through zero speed
     (``model.v_eps_roll``). Returns ``(Q_w, Q_v, P_roll)`` with ``P_roll >= 0`` [W].
     """
     v_right, v_left = v + b * w, v - b * w
-    f_right = -mu_rr * normal_right * math.tanh(v_right / v_eps)
-    f_left = -mu_rr * normal_left * math.tanh(v_left / v_eps)
+    f_right = -mu_right * normal_right * math.tanh(v_right / v_eps)
+    f_left = -mu_left * normal_left * math.tanh(v_left / v_eps)
     return b * (f_right - f_left), f_right + f_left, -(f_right * v_right + f_left * v_left)
 
 

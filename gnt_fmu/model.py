@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import dynamics, forces, kinematics, power
-from .terrain import HeightField
+from .terrain import HeightField, TerrainTypes
 
 INPUT_NAMES = ("tau_r0", "tau_l0", "tau_brake_r0", "tau_brake_l0", "slope_x", "slope_y")
 ENERGY_NAMES = ("E_mech", "E_regen", "E_drag", "E_roll", "E_brake", "E_grav")
@@ -145,6 +145,7 @@ class GNTModel:
         self.geometry = kinematics.ChainGeometry.from_vehicle(vehicle)
         self.params = ModelParameters.from_vehicle(vehicle)
         self.height = HeightField.from_spec(vehicle.terrain)
+        self.terrain_types = TerrainTypes(vehicle.terrain)
         self.i_psi = slice(2, 2 + n)
         self.i_phi = slice(2 + n, 2 + 3 * n)
         self.i_nu = slice(2 + 3 * n, 4 + 3 * n)
@@ -177,7 +178,7 @@ class GNTModel:
         tw = kinematics.chain_twists(self.geometry, psi, (nu_r, nu_l))
         pts = kinematics.chain_points(self.geometry, xs[0], xs[1], tw.cos, tw.sin)
         grads = self.height.segment_gradients(pts, (slope_x, slope_y))
-        eq = dynamics.reduced_equations(p, tw, grads)
+        eq = dynamics.reduced_equations(p, tw, grads, self.terrain_types.wheel_coefficients(pts))
         brake_r, p_brake_r = forces.brake_torque(brake_r_cmd, nu_r, p.omega_eps_brake)
         brake_l, p_brake_l = forces.brake_torque(brake_l_cmd, nu_l, p.omega_eps_brake)
         # eq. 4.83 with the sign of the notes (point 4); Bbar = I, plus the brakes

@@ -130,3 +130,33 @@ def cos_slope(grad) -> float:
 def slope_angle_gradient(angle_deg: float) -> float:
     """tan(angle) [1]: the gradient of a slope given in degrees (e.g. tan(1 deg))."""
     return math.tan(math.radians(angle_deg))
+
+
+class TerrainTypes:
+    """Rolling-resistance coefficient over the plane: per-segment base values and typed areas.
+
+    Each area blends in with a smooth box ``w = s(x) s(y)``,
+    ``s(x) = (tanh((x - x_min)/l) - tanh((x - x_max)/l)) / 2`` (``l`` the
+    smoothing length), later areas over earlier ones.
+    """
+
+    def __init__(self, spec):
+        self.base = [float(v) for v in spec.mu_rr]
+        self.areas = [(a.mu_rr, a.x[0], a.x[1], a.y[0], a.y[1]) for a in spec.areas]
+        self.inv_l = 1.0 / spec.smoothing
+
+    def coefficient(self, segment: int, x: float, y: float) -> float:
+        mu = self.base[segment]
+        k = self.inv_l
+        for mu_area, x0, x1, y0, y1 in self.areas:
+            w = 0.25 * (math.tanh((x - x0) * k) - math.tanh((x - x1) * k)) * \
+                (math.tanh((y - y0) * k) - math.tanh((y - y1) * k))
+            mu += (mu_area - mu) * w
+        return mu
+
+    def wheel_coefficients(self, points) -> list:
+        """Per segment (mu at the right wheel, mu at the left wheel) for ChainPoints."""
+        if not self.areas:
+            return [(m, m) for m in self.base]
+        return [(self.coefficient(i, points.right_x[i], points.right_y[i]),
+                 self.coefficient(i, points.left_x[i], points.left_y[i])) for i in range(len(self.base))]

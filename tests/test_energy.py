@@ -98,3 +98,37 @@ def test_fifty_trailers_simulate_with_balanced_energy():
     assert np.abs(res["beta1"]).max() > 0.3
     residual, _ = work_energy_residual(res)
     assert abs(residual) < 1e-6
+
+
+def test_terrain_types_per_wheel():
+    """A gravel area (mu 0.03) after pavement (mu 0.015): rolling loss per metre doubles; smooth
+    border (no integrator chattering); work-energy still balanced."""
+    from conftest import vehicle_dict
+    from gnt_fmu.config import vehicle_from_dict
+
+    raw = vehicle_dict(1, mu_rr=0.015)
+    raw["terrain"]["areas"] = [{"type": "gravel", "mu_rr": 0.03, "x": [10.0, 1000.0], "y": [-50.0, 50.0]}]
+    vehicle = vehicle_from_dict(raw)
+    res = simulate(vehicle, 0.5, 0.5, t_end=18.0, dt_out=0.05)
+    x, p_roll, v = res["x0"], res["P_roll"], res["v0"]
+    on_pavement = (x > 1.0) & (x < 7.0)          # every wheel before the border
+    on_gravel = x > 13.0                          # every wheel past it (trailer 0.45 m behind + 2 m smoothing)
+    assert on_pavement.any() and on_gravel.any()
+    per_metre_pavement = np.mean(p_roll[on_pavement] / v[on_pavement])
+    per_metre_gravel = np.mean(p_roll[on_gravel] / v[on_gravel])
+    assert per_metre_gravel / per_metre_pavement == pytest.approx(2.0, rel=1e-3)
+    residual, _ = work_energy_residual(res)
+    assert abs(residual) < 1e-6
+    assert res.stats["n_rhs"] < 20000                 # no chattering at the border
+
+
+def test_terrain_area_validation():
+    from conftest import vehicle_dict
+    from gnt_fmu.config import ConfigError, vehicle_from_dict
+
+    raw = vehicle_dict(0)
+    raw["terrain"]["areas"] = [{"type": "sand", "mu_rr": -0.1, "x": [5.0, 1.0], "y": [0.0, 1.0]}]
+    with pytest.raises(ConfigError) as info:
+        vehicle_from_dict(raw)
+    assert "terrain.areas[0].mu_rr = -0.1: must be >= 0" in info.value.problems
+    assert "terrain.areas[0].x = [5.0, 1.0]: must be [min, max] with min < max" in info.value.problems
