@@ -26,6 +26,7 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("-o", "--output", required=True, metavar="DIR")
     run.add_argument("--step", type=float, default=None, help="communication step [s] (overrides the scenario)")
     run.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None)
+    run.add_argument("--iterations", type=int, default=None, help="iterate each step with state rollback")
     run.add_argument("--no-plots", action="store_true")
     run.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
@@ -50,7 +51,9 @@ def main(argv: list[str] | None = None) -> int:
 
     export_ssp(fmus, out / "system.ssp")          # the same loop for SSP tools (fmpy.ssp and others)
     result = master.run(scenario, fmus, out / "results.csv", progress=not args.quiet, step=args.step,
-                        coupling=args.coupling)
+                        coupling=args.coupling,
+                        iterations=scenario.iterations if args.iterations is None else args.iterations,
+                        iteration_tol=scenario.iteration_tol)
     if not result.completed:
         print(f"gnt-cosim: stopped: {result.message}\n(results up to t = {result.t_end:.6g} s are in "
               f"{out / 'results.csv'})", file=sys.stderr)

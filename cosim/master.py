@@ -111,6 +111,7 @@ class RunResult:
     initial: dict = field(default_factory=dict)
     wall_time_s: float = 0.0
     steps: int = 0
+    iterations: int = 0                            # repeated passes used by iterative coupling
 
 
 def build_fmus(scenario, fmu_dir: Path) -> dict[str, Path]:
@@ -142,9 +143,18 @@ class Progress:
 
 
 def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = True,
-        step: float | None = None, coupling: str | None = None) -> RunResult:
-    """Run the co-simulation; the results file is written as it goes."""
+        step: float | None = None, coupling: str | None = None, iterations: int = 0,
+        iteration_tol: float = 1e-6) -> RunResult:
+    """Run the co-simulation; the results file is written as it goes.
+
+    ``iterations`` > 0 (Gauss-Seidel only): repeat each step, after restoring
+    every FMU's state (``fmi2GetFMUstate`` / ``fmi2SetFMUstate``), with the
+    powertrain fed the mean of the wheel speeds at the start and at the end of
+    the previous pass, until they change by less than ``iteration_tol`` [rad/s]
+    or ``iterations`` repeats are used.
+    """
     h = step or scenario.step
+    n_iterations = 0
     coupling = coupling or scenario.coupling
     components: dict[str, Component] = {}
     start_wall = _time.perf_counter()
@@ -187,12 +197,9 @@ def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = Tru
                         outputs = {name: _call(c, t + h, "fmi2GetReal", c.outputs) for name, c in components.items()}
                     else:
                         at_start = {key: dict(values) for key, values in outputs.items()}
-                        for name in ORDER:
-                            comp = components[name]
-                            _exchange(components, outputs, name, previous)
-                            _call(comp, t, "fmi2DoStep", comp.fmu.doStep, currentCommunicationPoint=t,
-                                  communicationStepSize=h)
-                            outputs[name] = _call(comp, t + h, "fmi2GetReal", comp.outputs)
+                        outputs, used = _gauss_seidel_step(components, at_start, previous, t, h, iterations,
+                                                           iteration_tol)
+                        n_iterations += used
                     if coupling != "jacobi":
                         previous = at_start           # outputs at t_{k-1} for the next extrapolation
                     if (k + 1) % every == 0 or k + 1 == n_steps:
@@ -206,8 +213,10 @@ def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = Tru
                 return RunResult(False, str(exc), t, _flatten(outputs), initial,
                                  _time.perf_counter() - start_wall, k)
         show(n_steps * h, done=True)
-        return RunResult(True, "completed", n_steps * h, _flatten(outputs), initial,
-                         _time.perf_counter() - start_wall, n_steps)
+        result = RunResult(True, "completed", n_steps * h, _flatten(outputs), initial,
+                           _time.perf_counter() - start_wall, n_steps)
+        result.iterations = n_iterations
+        return result
     except FMUFailure as exc:
         return RunResult(False, str(exc), t, {}, {}, _time.perf_counter() - start_wall, k)
     finally:
@@ -227,14 +236,50 @@ def _call(comp: Component, t: float, what: str, function, *args, **kwargs):
 EXTRAPOLATED = {("gnt", "omega_r0"), ("gnt", "omega_l0")}   # to mid-step for the powertrain
 
 
-def _exchange(components, outputs, target: str, previous: dict | None = None) -> None:
+def _gauss_seidel_step(components, at_start, previous, t, h, iterations, tol):
+    """One Gauss-Seidel step in causal order, optionally iterated with state rollback."""
+    states = {}
+    if iterations:
+        states = {name: _call(c, t, "fmi2GetFMUstate", c.fmu.getFMUstate) for name, c in components.items()}
+    end_estimate = None
+    used = 0
+    try:
+        for sweep in range(iterations + 1):
+            if sweep:
+                for name, comp in components.items():
+                    _call(comp, t, "fmi2SetFMUstate", comp.fmu.setFMUstate, states[name])
+                used += 1
+            outputs = {key: dict(values) for key, values in at_start.items()}
+            for name in ORDER:
+                comp = components[name]
+                _exchange(components, outputs, name, previous, end_estimate)
+                _call(comp, t, "fmi2DoStep", comp.fmu.doStep, currentCommunicationPoint=t, communicationStepSize=h)
+                outputs[name] = _call(comp, t + h, "fmi2GetReal", comp.outputs)
+            if not iterations:
+                break
+            change = (max(abs(outputs["gnt"][out] - end_estimate[out]) for _, out in EXTRAPOLATED)
+                      if end_estimate is not None else float("inf"))
+            end_estimate = outputs["gnt"]
+            if change < tol:
+                break
+    finally:
+        for name, state in states.items():
+            components[name].fmu.freeFMUstate(state)
+    return outputs, used
+
+
+def _exchange(components, outputs, target: str, previous: dict | None = None,
+              end_estimate: dict | None = None) -> None:
     values = {}
     for src, out, dst, inp in CONNECTIONS:
         if dst != target:
             continue
         value = outputs[src][out]
-        if previous is not None and (src, out) in EXTRAPOLATED:
-            value += 0.5 * (value - previous[src][out])
+        if (src, out) in EXTRAPOLATED:
+            if end_estimate is not None:           # iterated: the mean over the step
+                value = 0.5 * (value + end_estimate[out])
+            elif previous is not None:             # explicit: extrapolated to mid-step
+                value += 0.5 * (value - previous[src][out])
         values[inp] = value
     comp = components[target]
     _call(comp, 0.0, "fmi2SetReal", comp.set_reals, values)

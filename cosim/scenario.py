@@ -11,6 +11,8 @@ Layout (paths relative to the scenario file; vehicle and powertrain may be prese
     step_s = 0.01                # communication step [s]
     coupling = "gauss-seidel"    # causal order driver -> powertrain -> vehicle; or "jacobi"
     output_interval_s = 0.1      # results file sampling [s]
+    iterations = 0               # > 0: iterate each step with state rollback (Gauss-Seidel)
+    iteration_tolerance_rad_s = 1e-6
 """
 from __future__ import annotations
 
@@ -33,6 +35,8 @@ class Scenario:
     coupling: str
     output_interval: float
     name: str
+    iterations: int = 0
+    iteration_tol: float = 1e-6
 
 
 def _resolve(base: Path, value: str) -> str:
@@ -49,7 +53,14 @@ def scenario_from_dict(raw: dict, base: Path, name: str = "") -> Scenario:
         if not isinstance(files.get(key), str):
             problems.append(f"files.{key} = {fmt(files.get(key))}: must name a file (or a preset)")
     sim = table(problems, raw, "simulation")
-    unknown_keys(problems, "simulation.", sim, ("t_end_s", "step_s", "coupling", "output_interval_s"))
+    unknown_keys(problems, "simulation.", sim, ("t_end_s", "step_s", "coupling", "output_interval_s", "iterations",
+                                               "iteration_tolerance_rad_s"))
+    iterations = sim.get("iterations", 0)
+    if not isinstance(iterations, int) or isinstance(iterations, bool) or iterations < 0:
+        problems.append(f"simulation.iterations = {fmt(iterations)}: must be a whole number >= 0")
+        iterations = 0
+    iteration_tol = number(problems, "simulation.iteration_tolerance_rad_s",
+                           sim.get("iteration_tolerance_rad_s", 1e-6), "> 0")
     t_end = number(problems, "simulation.t_end_s", sim.get("t_end_s", 60.0), "> 0")
     step = number(problems, "simulation.step_s", sim.get("step_s", 0.01), "> 0")
     interval = number(problems, "simulation.output_interval_s", sim.get("output_interval_s", 0.1), "> 0")
@@ -62,7 +73,8 @@ def scenario_from_dict(raw: dict, base: Path, name: str = "") -> Scenario:
     if problems:
         raise ConfigError(problems, source=name or None, what="scenario")
     return Scenario(vehicle=_resolve(base, files["vehicle"]), powertrain=_resolve(base, files["powertrain"]),
-                    driver=driver, t_end=t_end, step=step, coupling=coupling, output_interval=interval, name=name)
+                    driver=driver, t_end=t_end, step=step, coupling=coupling, output_interval=interval, name=name,
+                    iterations=iterations, iteration_tol=iteration_tol)
 
 
 def load_scenario(path: str | Path | None = None) -> Scenario:

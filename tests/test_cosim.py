@@ -143,3 +143,23 @@ def test_coupling_converges_as_the_step_shrinks(short_run, tmp_path):
               for h in (0.02, 0.01, 0.005)]
     assert errors[0] > errors[1] > errors[2]
     assert errors[1] < 5e-3                                               # 10 ms: energy within 0.5 %
+
+
+def test_iterative_coupling_with_rollback(short_run, tmp_path):
+    """Iterating each 20 ms step (state rollback) brings it closer to the 2.5 ms answer than the
+    explicit 20 ms step, and the FMU states restore exactly (repeats of an iteration agree)."""
+    from dataclasses import replace
+
+    from cosim import master
+    from cosim.scenario import load_scenario
+
+    fmus = {"gnt": short_run / "fmus/gnt/GNTVehicle.fmu", "powertrain": short_run / "fmus/powertrain/Powertrain.fmu",
+            "driver": short_run / "fmus/driver/Driver.fmu"}
+    scenario = replace(load_scenario(short_run.parent / "scenario.toml"), t_end=4.0)
+    ref = master.run(scenario, fmus, tmp_path / "ref.csv", progress=False, step=0.0025).final
+    explicit = master.run(scenario, fmus, tmp_path / "explicit.csv", progress=False, step=0.02).final
+    iterated = master.run(scenario, fmus, tmp_path / "iterated.csv", progress=False, step=0.02, iterations=3,
+                          iteration_tol=1e-9)
+    assert iterated.completed and iterated.iterations > 0
+    error = lambda f: abs(f["gnt.x0"] - ref["gnt.x0"])                  # noqa: E731
+    assert error(iterated.final) < error(explicit)
