@@ -11,7 +11,9 @@ ceiling. Each reduction of regenerative wheel torque is attributed to the limit
 that caused it (``lost`` [W]); what regeneration cannot take is friction-brake
 torque. A driving request is cut by the motor and chopper current limits, the
 chopper voltage (duty) limit, the battery discharge current, the battery
-voltage floor and the SOC floor (``torque_limited``).
+voltage floor and the SOC floor (``torque_limited``). At standstill (wheel
+speed below ``STANDSTILL_RAD_S``) a positive request drives and a negative
+request is a braking request: the friction brakes hold the wheel.
 """
 from __future__ import annotations
 
@@ -25,6 +27,7 @@ from .components import (motor_friction, motor_torque, motor_torque_for, regener
 NONE, SPEED_FLOOR, MOTOR_CURRENT, CHOPPER_CURRENT, CHARGE_LIMIT, SOC_CEILING, OVERSPEED = 0, 1, 2, 3, 4, 5, 6
 DRIVE_MOTOR_CURRENT, DRIVE_CHOPPER_CURRENT, DRIVE_VOLTAGE, DISCHARGE_LIMIT, VOLTAGE_FLOOR, SOC_FLOOR = (
     11, 12, 13, 14, 15, 16)
+STANDSTILL_RAD_S = 0.01   # rad/s: below it a positive request drives and a negative one holds on the brakes
 REGEN_LIMITS = {SPEED_FLOOR: "speed_floor", MOTOR_CURRENT: "motor_current", CHOPPER_CURRENT: "chopper_current",
                 CHARGE_LIMIT: "charge_limit", SOC_CEILING: "soc_ceiling"}
 CAUSE_TEXT = {
@@ -101,9 +104,14 @@ def make_plan(pt, pack, omega, tau_cmd, soc: float, v1: float, v2: float) -> Pla
         w, cmd = omega[s], tau_cmd[s]
         w_m = g.ratio * w
         i_req = (motor_torque_for(cmd, w, g) + motor_friction(w_m, m)) / m.kt_Nm_per_A
-        braking = cmd * w < 0.0
+        holding = abs(w) <= STANDSTILL_RAD_S and cmd < 0.0   # "negative = braking": hold on the brakes
+        braking = (cmd * w < 0.0 and abs(w) > STANDSTILL_RAD_S) or holding
         plan.braking[s] = braking
-        if braking:
+        if holding:
+            sign[s], a = 1.0, 0.0
+            plan.cause[s] = SPEED_FLOOR                    # nothing to regenerate at standstill
+            bounds = ()
+        elif braking:
             sign[s] = math.copysign(1.0, w)
             a = -sign[s] * i_req if -sign[s] * i_req > 0 else 0.0     # generating current magnitude
             bounds = ((SPEED_FLOOR, regeneration_floor_current(w_m, m, c.R_on_ohm)), (MOTOR_CURRENT, m.I_max_A),

@@ -111,11 +111,14 @@ class QuasiStaticDrive:
         torques = [0.0, 0.0]
         for s in (0, 1):
             cmd, w = tau_cmd[s], omega[s]
-            braking = cmd * w < 0.0
+            holding = abs(w) <= control.STANDSTILL_RAD_S and cmd < 0.0      # hold on the brakes
+            braking = (cmd * w < 0.0 and abs(w) > control.STANDSTILL_RAD_S) or holding
             plan.braking[s] = braking
-            bound = self._bound(w)
+            bound = 0.0 if holding else self._bound(w)
             magnitude = min(abs(cmd), bound)
-            if magnitude < abs(cmd):
+            if holding:
+                plan.cause[s] = control.SPEED_FLOOR
+            elif magnitude < abs(cmd):
                 plan.cause[s] = control.MOTOR_CURRENT if braking else control.DRIVE_MOTOR_CURRENT
                 if braking:
                     plan.lost[control.MOTOR_CURRENT] += (abs(cmd) - magnitude) * abs(w)

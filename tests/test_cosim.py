@@ -85,10 +85,9 @@ def test_results_columns_and_tracking(short_run):
 
 
 def test_failing_fmu_stops_with_message_and_keeps_results(tmp_path):
-    """Reversing while turning makes the trailers jackknife: the GNT FMU returns Discard mid-run."""
-    driver = SHORT_DRIVER.replace("speed_m_s = [0.0, 1.0, 1.0, 0.0, 0.0]", "speed_m_s = [0.0, -1.0, -1.0, 0.0, 0.0]")
-    driver = driver.replace("[route]\npoints = [[0.0, 0.0], [6.0, 0.0], [12.0, 2.0]]\n",
-                            "[yaw]\ntime_s = [0.0, 2.0, 2.5]\nrate_rad_s = [0.0, 0.0, 0.8]\n")
+    """Spinning the tractor on the spot makes the trailers jackknife: the GNT FMU returns Discard mid-run."""
+    driver = SHORT_DRIVER.replace("[route]\npoints = [[0.0, 0.0], [6.0, 0.0], [12.0, 2.0]]\n",
+                                  "[yaw]\ntime_s = [0.0, 3.0, 3.5]\nrate_rad_s = [0.0, 0.0, 3.0]\n")
     out = tmp_path / "out"
     proc = gnt_cosim("run", scenario(tmp_path, driver=driver), "-o", out, "--quiet", "--no-plots")
     assert proc.returncode == 3
