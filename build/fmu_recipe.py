@@ -238,3 +238,29 @@ def variables_table_html(variables: dict) -> str:
                      f"<td>{html.escape(v.description)}</td></tr>" for v in variables.values())
     return ('<h2>Variables</h2>\n<table border="1" cellspacing="0" cellpadding="3"><tr><th>name</th><th>unit</th>'
             f"<th>description</th></tr>\n{rows}\n</table>")
+
+
+def build_command(prog: str, what: str, builder, argv=None) -> int:
+    """The ``<prog> build FILE -o DIR`` command of an FMU (exit 0 built, 2 invalid file, 3 build failed)."""
+    import argparse
+
+    from gnt_fmu.validation import ConfigError
+
+    parser = argparse.ArgumentParser(prog=prog, description=f"Build FMI 2.0 Co-Simulation FMUs ({what}).",
+                                     epilog=f"Example: {prog} build FILE -o out/")
+    sub = parser.add_subparsers(dest="command", required=True)
+    build = sub.add_parser("build", help=f"build the FMU from a {what} file")
+    build.add_argument("file", metavar=what.upper().replace(" ", "_"), help=f"{what} TOML file or preset name")
+    build.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
+    build.add_argument("--cc", default=None, help="C compiler for the FMU's shim (default: $CC or cc)")
+    args = parser.parse_args(argv)
+    try:
+        path = builder(args.file, args.output, cc=args.cc)
+    except ConfigError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except (BuildError, OSError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 3
+    print(path)
+    return 0

@@ -14,7 +14,6 @@ from dataclasses import replace
 from pythonfmu.default_experiment import DefaultExperiment
 
 from gnt_fmu.fmu_base import ERROR, TIME_VR, ProjectSlave
-from gnt_fmu.validation import ConfigError
 from gnt_fmu.variables import Variable
 
 from .driver import Driver
@@ -52,21 +51,11 @@ class DriverSlave(ProjectSlave):
             controller.setdefault(key, getattr(spec, field))
         self._driver = None
         self._command = None
-        for v in INPUTS:
-            self._register(v.name, "input", start=0.0, description=v.description)
-        for v in OUTPUTS:
-            self._register(v.name, "output")
-        for name, text in BOOLEANS:
-            self._register(name, "output", kind="boolean")
-        for var in parameter_variables():
-            self._register(var.name, "parameter", start=self._parameter_start(var.name), description=var.description)
+        self._register_all(inputs=INPUTS, outputs=OUTPUTS, booleans=BOOLEANS, parameters=parameter_variables())
 
     def _build(self) -> bool:
-        try:
-            spec = driver_from_dict(self._current_raw())
-        except ConfigError as exc:
-            for problem in exc.problems:
-                self._report(ERROR, f"parameter {problem}")
+        spec = self._validated(driver_from_dict, self._current_raw())
+        if spec is None:
             return False
         self._driver = Driver(spec)
         self._driver.state.time = self._start_time

@@ -92,6 +92,31 @@ class ProjectSlave(Fmi2Slave):
             self._parameters[vr] = name
         return vr
 
+    def _register_all(self, inputs=(), outputs=(), booleans=(), integers=(), parameters=()) -> None:
+        """Register inputs and Real outputs (Variables), Boolean and Integer outputs ((name, text)),
+        and parameters (Variables whose start comes from the configuration's key path)."""
+        for v in inputs:
+            self._register(v.name, "input", start=0.0, description=v.description)
+        for v in outputs:
+            self._register(v if isinstance(v, str) else v.name, "output")
+        for name, _ in booleans:
+            self._register(name, "output", kind="boolean")
+        for name, _ in integers:
+            self._register(name, "output", kind="integer")
+        for var in parameters:
+            self._register(var.name, "parameter", start=self._parameter_start(var.name), description=var.description)
+
+    def _validated(self, factory, raw):
+        """``factory(raw)``, or None after reporting every ConfigError problem as a parameter error."""
+        from .validation import ConfigError
+
+        try:
+            return factory(raw)
+        except ConfigError as exc:
+            for problem in exc.problems:
+                self._report(ERROR, f"parameter {problem}")
+            return None
+
     def _parameter_start(self, name: str) -> float:
         return float(get_key_path(self._raw, name))
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from .config import ConfigError, vehicle_from_dict, vehicle_to_dict
+from .config import vehicle_from_dict, vehicle_to_dict
 from .fmu_base import DISCARD, ERROR, TIME_VR, ProjectSlave
 from .integration import Stepper, Tolerances
 from .model import GNTModel, input_problems
@@ -42,23 +42,16 @@ class GNTVehicleSlave(ProjectSlave):
         n_segments = len(self._raw["segment"])
         self._model = None
         self._stepper = None
-        for v in INPUTS:
-            self._register(v.name, "input", start=0.0, description=v.description)
-        for name in output_variables(n_segments):
-            self._register(name, "output")
-        for var in parameter_variables(n_segments):
-            self._register(var.name, "parameter", start=self._parameter_start(var.name), description=var.description)
+        self._register_all(inputs=INPUTS, outputs=list(output_variables(n_segments)),
+                           parameters=parameter_variables(n_segments))
 
     # --------------------------------------------------------------- model
     def _build(self) -> bool:
         """Validate the parameters and (re)build model and integrator; False on a problem."""
         raw = self._current_raw()
         numerics = raw.pop("integrator")
-        try:
-            vehicle = vehicle_from_dict(raw)
-        except ConfigError as exc:
-            for problem in exc.problems:
-                self._report(ERROR, f"parameter {problem}")
+        vehicle = self._validated(vehicle_from_dict, raw)
+        if vehicle is None:
             return False
         try:   # validate the parameter even when the master's tolerance is the tighter one
             tolerances = Tolerances(rtol=numerics["rtol"], atol=numerics["atol"], method="DOP853")

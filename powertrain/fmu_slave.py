@@ -15,7 +15,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 from gnt_fmu.fmu_base import ERROR, TIME_VR, WARNING, ProjectSlave
 
-from .config import ConfigError, powertrain_from_dict
+from .config import powertrain_from_dict
 from .model import PowertrainModel
 from .variables import BOOLEAN_OUTPUTS, INPUTS, INTEGER_OUTPUTS, REAL_OUTPUTS, parameter_variables
 
@@ -34,25 +34,14 @@ class PowertrainSlave(ProjectSlave):
         self._raw = copy.deepcopy(self.POWERTRAIN)
         self._raw["integrator"] = {"rtol": 1e-8, "atol": 1e-9}
         self._model = None
-        for v in INPUTS:
-            self._register(v.name, "input", start=0.0, description=v.description)
-        for v in REAL_OUTPUTS:
-            self._register(v.name, "output")
-        for name, text in BOOLEAN_OUTPUTS:
-            self._register(name, "output", kind="boolean")
-        for name, text in INTEGER_OUTPUTS:
-            self._register(name, "output", kind="integer")
-        for var in parameter_variables(self._raw):
-            self._register(var.name, "parameter", start=self._parameter_start(var.name), description=var.description)
+        self._register_all(inputs=INPUTS, outputs=REAL_OUTPUTS, booleans=BOOLEAN_OUTPUTS, integers=INTEGER_OUTPUTS,
+                           parameters=parameter_variables(self._raw))
 
     def _build(self) -> bool:
         raw = self._current_raw()
         numerics = raw.pop("integrator")
-        try:
-            pt = powertrain_from_dict(raw)
-        except ConfigError as exc:
-            for problem in exc.problems:
-                self._report(ERROR, f"parameter {problem}")
+        pt = self._validated(powertrain_from_dict, raw)
+        if pt is None:
             return False
         rtol, atol = numerics["rtol"], numerics["atol"]
         if not (0 < rtol < 1 and atol > 0):
