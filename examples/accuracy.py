@@ -28,6 +28,7 @@ def main(argv=None):
     parser.add_argument("--t-end", type=float, default=None, help="simulate only this long [s]")
     parser.add_argument("--steps", type=float, nargs="+", default=[0.001, 0.005, 0.01, 0.02])
     args = parser.parse_args(argv)
+    sys.stdout.reconfigure(line_buffering=True)      # long run: show each line as it comes
     scenario = load_scenario()
     if args.t_end:
         scenario = replace(scenario, t_end=args.t_end)
