@@ -50,6 +50,18 @@ class FMUFailure(RuntimeError):
     """An FMU returned Discard, Error or Fatal; the message names the FMU, the time and its log."""
 
 
+def recording_callbacks(sink: list) -> fmi2CallbackFunctions:
+    """FMI 2 callbacks whose logger appends (status, category, message) to ``sink``."""
+    def logger(env, instance, status, category, message):
+        sink.append((status, (category or b"").decode(errors="replace"), (message or b"").decode(errors="replace")))
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    return callbacks
+
+
 class Component:
     """One FMU instance with its variables and its log."""
 
@@ -65,15 +77,8 @@ class Component:
         self._real_vrs = [self.vr[n] for n in self.real_out]
         self._bool_vrs = [self.vr[n] for n in self.bool_out]
         self._int_vrs = [self.vr[n] for n in self.int_out]
-        self.log: list[tuple[int, str]] = []
-
-        def logger(env, instance, status, category, message):
-            self.log.append((status, (message or b"").decode(errors="replace")))
-
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self.log: list[tuple[int, str, str]] = []
+        self._callbacks = recording_callbacks(self.log)   # kept alive with the instance
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.fmu.instantiate(loggingOn=False, callbacks=self._callbacks)
@@ -228,7 +233,7 @@ def _call(comp: Component, t: float, what: str, function, *args, **kwargs):
     try:
         return function(*args, **kwargs)
     except FMICallException as exc:
-        log = "; ".join(f"[{STATUS[s]}] {m}" for s, m in comp.log[-8:]) or "(no log messages)"
+        log = "; ".join(f"[{STATUS[s]}] {m}" for s, _, m in comp.log[-8:]) or "(no log messages)"
         raise FMUFailure(f"{comp.name} FMU failed at t = {t:.6g} s: {what} returned "
                          f"{STATUS[getattr(exc, 'status', 3)]}. FMU log: {log}") from None
 

@@ -39,12 +39,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from .validation import ConfigError, fmt as _fmt, get_key_path, number as _number, number_list as _number_list
-from .validation import read_toml, set_key_path, table as _table, toml_text, unknown_keys as _unknown_keys
+from .validation import ConfigError, fmt as _fmt, number as _number, number_list as _number_list  # noqa: F401
+from .validation import read_toml, table as _table, toml_text, unknown_keys as _unknown_keys
 
 SEGMENT_KEYS = ("a", "b", "L", "Lh", "m", "I", "r", "m_w", "I_w", "Cd", "A")
 

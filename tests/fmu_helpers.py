@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-from fmpy import calloc, free
+from fmpy.fmi2 import FMU2Slave
+
+from cosim.master import recording_callbacks
 
 INPUTS = ("tau_r0", "tau_l0", "tau_brake_r0", "tau_brake_l0", "slope_x", "slope_y")
 
@@ -25,14 +25,7 @@ class LoggedFMU:
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output" and v.type == "Real"]
         self.messages: list[tuple[int, str, str]] = []
-
-        def log(env, name, status, category, message):
-            self.messages.append((status, (category or b"").decode(), (message or b"").decode()))
-
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(log)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._callbacks = recording_callbacks(self.messages)
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=instance_name)
         if resource_form is None:
@@ -112,3 +105,19 @@ def relative_difference(a: dict, b: dict, names, floor: float = 1e-9) -> float:
 
 def as_array(values) -> np.ndarray:
     return np.asarray(values, dtype=float)
+
+
+def build_with_cli(tmp_path_factory, module: str, presets, fmu_name: str) -> dict:
+    """Build one FMU per preset with the contract command ``python -m <module> build PRESET -o DIR``."""
+    import subprocess
+    import sys
+
+    built = {}
+    for preset in presets:
+        out = tmp_path_factory.mktemp(preset)
+        proc = subprocess.run([sys.executable, "-m", module, "build", preset, "-o", str(out)],
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        built[preset] = out / fmu_name
+        assert built[preset].is_file()
+    return built

@@ -80,7 +80,6 @@ def test_bad_torque_expression(tmp_path, expr, message):
 
 def test_jackknife_exit_status_and_partial_results(tmp_path):
     from conftest import vehicle_dict
-    import tomllib  # noqa: F401  (the file below is TOML)
 
     out = tmp_path / "rev.csv"
     vehicle = tmp_path / "rev.toml"

@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 from gnt_fmu.integration import Tolerances
-from gnt_fmu.model import GNTModel
 from gnt_fmu.simulation import simulate
 
 from conftest import make_vehicle

@@ -3,8 +3,6 @@ step-size independence, state save/restore and reset, bad input, two FMUs in one
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 import zipfile
 
@@ -12,7 +10,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmu_helpers import LoggedFMU, relative_difference, step_torques
+from fmu_helpers import LoggedFMU, build_with_cli, relative_difference, step_torques
 from gnt_fmu import load_vehicle
 from gnt_fmu.simulation import simulate
 
@@ -20,15 +18,7 @@ from gnt_fmu.simulation import simulate
 @pytest.fixture(scope="session")
 def fmus(tmp_path_factory):
     """G1T and G2T FMUs built with the contract command."""
-    built = {}
-    for preset in ("G1T", "G2T"):
-        out = tmp_path_factory.mktemp(preset)
-        proc = subprocess.run([sys.executable, "-m", "gnt_fmu.fmu_cli", "build", preset, "-o", str(out)],
-                              capture_output=True, text=True, timeout=300)
-        assert proc.returncode == 0, proc.stderr
-        built[preset] = out / "GNTVehicle.fmu"
-        assert built[preset].is_file()
-    return built
+    return build_with_cli(tmp_path_factory, "gnt_fmu.fmu_cli", ("G1T", "G2T"), "GNTVehicle.fmu")
 
 
 @pytest.fixture

@@ -3,25 +3,17 @@ from __future__ import annotations
 
 import math
 import subprocess
-import sys
 
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmu_helpers import LoggedFMU, fmi_sim_executable
+from fmu_helpers import LoggedFMU, build_with_cli, fmi_sim_executable
 from powertrain import PowertrainModel, load_powertrain
 
 
 @pytest.fixture(scope="module")
 def pt_fmus(tmp_path_factory):
-    built = {}
-    for preset in ("husky_24V", "lumped_chain"):
-        out = tmp_path_factory.mktemp(preset)
-        proc = subprocess.run([sys.executable, "-m", "powertrain.cli", "build", preset, "-o", str(out)],
-                              capture_output=True, text=True, timeout=300)
-        assert proc.returncode == 0, proc.stderr
-        built[preset] = out / "Powertrain.fmu"
-    return built
+    return build_with_cli(tmp_path_factory, "powertrain.cli", ("husky_24V", "lumped_chain"), "Powertrain.fmu")
 
 
 def profile(t):
