@@ -194,7 +194,7 @@ def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = Tru
                     t = k * h
                     if coupling == "jacobi":
                         for name in ORDER:
-                            _exchange(components, outputs, name)
+                            _exchange(components, outputs, name, t=t)
                         for name in ORDER:
                             comp = components[name]
                             _call(comp, t, "fmi2DoStep", comp.fmu.doStep, currentCommunicationPoint=t,
@@ -257,7 +257,7 @@ def _gauss_seidel_step(components, at_start, previous, t, h, iterations, tol):
             outputs = {key: dict(values) for key, values in at_start.items()}
             for name in ORDER:
                 comp = components[name]
-                _exchange(components, outputs, name, previous, end_estimate)
+                _exchange(components, outputs, name, previous, end_estimate, t)
                 _call(comp, t, "fmi2DoStep", comp.fmu.doStep, currentCommunicationPoint=t, communicationStepSize=h)
                 outputs[name] = _call(comp, t + h, "fmi2GetReal", comp.outputs)
             if not iterations:
@@ -274,7 +274,7 @@ def _gauss_seidel_step(components, at_start, previous, t, h, iterations, tol):
 
 
 def _exchange(components, outputs, target: str, previous: dict | None = None,
-              end_estimate: dict | None = None) -> None:
+              end_estimate: dict | None = None, t: float = 0.0) -> None:
     values = {}
     for src, out, dst, inp in CONNECTIONS:
         if dst != target:
@@ -287,7 +287,7 @@ def _exchange(components, outputs, target: str, previous: dict | None = None,
                 value += 0.5 * (value - previous[src][out])
         values[inp] = value
     comp = components[target]
-    _call(comp, 0.0, "fmi2SetReal", comp.set_reals, values)
+    _call(comp, t, "fmi2SetReal", comp.set_reals, values)
 
 
 def _flatten(outputs: dict) -> dict:

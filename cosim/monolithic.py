@@ -40,15 +40,6 @@ class Monolithic:
     def initial_state(self) -> np.ndarray:
         return np.concatenate([self.vehicle.initial_state(), self.power.x, [0.0, 0.0]])
 
-    def _plan(self, x_pt, omega, tau_cmd):
-        drive = self.power.drive
-        soc, v1, v2 = x_pt[4], x_pt[2], x_pt[3]
-        if hasattr(drive, "plan"):
-            return drive.plan(omega, tau_cmd, soc, v1, v2)
-        from powertrain import control
-
-        return control.make_plan(self.power.pt, drive.pack, omega, tau_cmd, soc, v1, v2)
-
     def rhs(self, t, X):
         veh, drv = self.vehicle, self.driver
         xv, x_pt = X[:veh.n_states], X[self.i_pt]
@@ -59,7 +50,7 @@ class Monolithic:
         st.time, st.distance, st.integral = t, distance, integral
         tau_cmd = drv.command(v, ev.points.axle_x[0], ev.points.axle_y[0], ev.psi[0], w)
         omega = tuple(xv[veh.i_nu])
-        plan = self._plan(x_pt, omega, tau_cmd)
+        plan = self.power.drive.plan(omega, tau_cmd, x_pt[4], x_pt[2], x_pt[3])   # soc, v1, v2
         point = self.power.drive.point(x_pt, omega, plan)
         u = np.array([point.tau_wheel[0], point.tau_wheel[1], plan.tau_brake[0], plan.tau_brake[1], 0.0, 0.0])
         error, saturated = drv._error, drv._saturated

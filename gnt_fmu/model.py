@@ -73,7 +73,6 @@ class ModelParameters:
     b: list
     m: list
     m_w: list
-    mu_rr: list
     half_axle_loads: list    # half the static axle load on flat ground [N]
     drag_coef: list          # 1/2 rho Cd A [kg/m]
     Mw: list                 # segment yaw inertia in its twist [kg m2]
@@ -91,7 +90,6 @@ class ModelParameters:
         opts = vehicle.options
         as_list = lambda arr: [float(v) for v in arr]   # noqa: E731
         return cls(a=as_list(col("a")), b=as_list(col("b")), m=as_list(col("m")), m_w=as_list(col("m_w")),
-                   mu_rr=as_list(vehicle.terrain.mu_rr),
                    half_axle_loads=as_list(0.5 * forces.static_axle_loads(vehicle)),
                    drag_coef=as_list(0.5 * vehicle.environment.rho_air * col("Cd") * col("A")),
                    Mw=as_list(Mw), Mv=as_list(Mv), m_a=as_list(col("m") * col("a")),

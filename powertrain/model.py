@@ -119,6 +119,10 @@ class PhysicalDrive:
                      P_batt=v_bus * current, P_loss_batt=pack.loss(current, v1, v2, ocv), P_chem=ocv * chem,
                      ocv=ocv, feasible=feasible, rates=(*pack.rc_rates(current, v1, v2), -chem / pack.capacity_C))
 
+    def plan(self, omega, tau_cmd, soc, v1, v2) -> control.Plan:
+        """Torque allocation for one step (:func:`powertrain.control.make_plan`)."""
+        return control.make_plan(self.pt, self.pack, omega, tau_cmd, soc, v1, v2)
+
     def stored_energy(self, x) -> float:
         """Energy in the inductances and RC capacitors [J]."""
         return 0.5 * self.pt.motor.La_H * (x[0] ** 2 + x[1] ** 2) + self.pack.stored_rc_energy(x[2], x[3])
@@ -161,8 +165,7 @@ class PowertrainModel:
         """Advance by ``h`` [s] with wheel speeds and torque requests held constant."""
         omega = (float(omega[0]), float(omega[1]))
         soc, v1, v2 = self.x[4], self.x[2], self.x[3]
-        self.plan = self.drive.plan(omega, tau_cmd, soc, v1, v2) if hasattr(self.drive, "plan") else \
-            control.make_plan(self.pt, self.drive.pack, omega, tau_cmd, soc, v1, v2)
+        self.plan = self.drive.plan(omega, tau_cmd, soc, v1, v2)
         self.omega = omega
         self._note_limits()
         sol = solve_ivp(self.drive.rhs, (self.t, self.t + h), self.x, method="LSODA", rtol=self.rtol,
