@@ -12,7 +12,6 @@ status: 0 done, 2 bad scenario, 3 an FMU failed (results up to then are kept).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -32,40 +31,21 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from gnt_fmu.validation import ConfigError
 
-    from . import master
+    from .run import run_scenario
     from .scenario import load_scenario
-    from .summary import summarize
 
     try:
         scenario = load_scenario(args.scenario)
-    except ConfigError as exc:
-        print(f"gnt-cosim: error: {exc}", file=sys.stderr)
-        return 2
-    out = Path(args.output)
-    try:
-        fmus = master.build_fmus(scenario, out / "fmus")
+        run = run_scenario(scenario, args.output, step=args.step, coupling=args.coupling, iterations=args.iterations,
+                           progress=not args.quiet, plots=not args.no_plots)
     except (ConfigError, RuntimeError) as exc:
         print(f"gnt-cosim: error: {exc}", file=sys.stderr)
         return 2
-    from .ssp import export_ssp
-
-    export_ssp(fmus, out / "system.ssp")          # the same loop for SSP tools (fmpy.ssp and others)
-    result = master.run(scenario, fmus, out / "results.csv", progress=not args.quiet, step=args.step,
-                        coupling=args.coupling,
-                        iterations=scenario.iterations if args.iterations is None else args.iterations,
-                        iteration_tol=scenario.iteration_tol)
+    out, result, summary = Path(args.output), run.result, run.summary
     if not result.completed:
         print(f"gnt-cosim: stopped: {result.message}\n(results up to t = {result.t_end:.6g} s are in "
               f"{out / 'results.csv'})", file=sys.stderr)
         return 3
-    summary = summarize(result.final, result.initial)
-    summary.update(wall_time_s=result.wall_time_s, real_time_factor=scenario.t_end / result.wall_time_s,
-                   step_s=args.step or scenario.step, coupling=args.coupling or scenario.coupling)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    if not args.no_plots:
-        from .plots import write_plots
-
-        write_plots(out / "results.csv", summary, scenario, out)
     if not args.quiet:
         print(f"distance {summary['distance_m']:.1f} m, E_batt {summary['E_batt_J']:.0f} J, "
               f"E_regen_batt {summary['E_regen_batt_J']:.0f} J, {summary['Wh_per_km']:.2f} Wh/km, "

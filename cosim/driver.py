@@ -16,6 +16,10 @@ A sampled controller (one update per communication step ``h``):
 
 Outputs ``tau_cmd_r = tau/2 + d``, ``tau_cmd_l = tau/2 - d`` [N m]: a positive
 difference turns left (counter-clockwise).
+
+Open loop (the dissertation's chapter-6 experiments): with a torque profile
+(``torque_time``, ``torque_right``, ``torque_left``, piecewise linear, held after
+its last point) the driver outputs those torques and ignores cycle and route.
 """
 from __future__ import annotations
 
@@ -37,13 +41,16 @@ class DriverSpec:
     yaw_rate: tuple = (0.0,)     # rad/s
     wheel_radius: float = 0.165  # m
     mass: float = 100.0          # kg, effective (vehicle + rotating inertia)
-    resistance: float = 0.0      # N, estimated constant resistance (rolling)
+    resistance: float = 0.0      # N, estimated constant resistance (rolling; negative downhill)
     kp_speed: float = 200.0      # N per m/s
     ki_speed: float = 100.0      # N per m
     kp_yaw: float = 5.0          # N m per rad/s
     tau_max: float = 50.0        # N m per wheel
     lookahead_min: float = 1.0   # m
     lookahead_gain: float = 1.0  # s
+    torque_time: tuple = ()      # s; non-empty: open-loop torque profile
+    torque_right: tuple = ()     # N m
+    torque_left: tuple = ()      # N m
 
 
 @dataclass
@@ -78,6 +85,8 @@ class Driver:
 
     def cycle_done(self, time: float, distance: float) -> bool:
         spec = self.spec
+        if spec.torque_time:
+            return time >= spec.torque_time[-1]
         return (time if spec.cycle_basis == "time" else distance) >= spec.cycle_x[-1]
 
     def reference_yaw_rate(self, x: float, y: float, psi: float, v: float) -> float:
@@ -109,8 +118,14 @@ class Driver:
     def command(self, v: float, x: float, y: float, psi: float, w: float) -> tuple[float, float]:
         """Wheel torque commands [N m] for the current measurements (does not advance time)."""
         spec, st = self.spec, self.state
+        if spec.torque_time:                         # open loop
+            self._error, self._saturated = 0.0, 0
+            return (float(np.interp(st.time, spec.torque_time, spec.torque_right)),
+                    float(np.interp(st.time, spec.torque_time, spec.torque_left)))
         v_ref, a_ref = self.reference_speed(st.time, st.distance)
-        force = spec.mass * a_ref + (spec.resistance if v_ref > 0 or v > 0.05 else 0.0)
+        # a resisting force (rolling) stops acting at rest; an assisting one (downhill) must be held at rest too
+        holding = spec.resistance < 0.0 or v_ref > 0 or v > 0.05
+        force = spec.mass * a_ref + (spec.resistance if holding else 0.0)
         force += spec.kp_speed * (v_ref - v) + spec.ki_speed * st.integral
         tau = force * spec.wheel_radius
         tau_total_max = 2.0 * spec.tau_max

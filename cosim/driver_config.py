@@ -11,6 +11,10 @@ Layout (units in the key names)::
     [yaw]                        # yaw-rate profile against time, used when there is no route
     time_s = [0.0]
     rate_rad_s = [0.0]
+    [torque]                     # open loop instead (chapter 6): wheel torques against time
+    time_s = [0.0, 25.0]
+    right_Nm = [0.1, 0.1]
+    left_Nm = [0.1, 0.11]
     [controller]
     wheel_radius_m, mass_kg, resistance_N, kp_speed_N_s_per_m, ki_speed_N_per_m, kp_yaw_Nm_s,
     tau_max_Nm, lookahead_min_m, lookahead_gain_s
@@ -26,7 +30,7 @@ from gnt_fmu.validation import ConfigError, fmt, number, number_list, read_toml,
 from .driver import DriverSpec
 
 CONTROLLER = {"wheel_radius_m": ("wheel_radius", "> 0"), "mass_kg": ("mass", "> 0"),
-              "resistance_N": ("resistance", ">= 0"), "kp_speed_N_s_per_m": ("kp_speed", ">= 0"),
+              "resistance_N": ("resistance", "finite"), "kp_speed_N_s_per_m": ("kp_speed", ">= 0"),
               "ki_speed_N_per_m": ("ki_speed", ">= 0"), "kp_yaw_Nm_s": ("kp_yaw", ">= 0"),
               "tau_max_Nm": ("tau_max", "> 0"), "lookahead_min_m": ("lookahead_min", "> 0"),
               "lookahead_gain_s": ("lookahead_gain", ">= 0")}
@@ -34,8 +38,11 @@ CONTROLLER = {"wheel_radius_m": ("wheel_radius", "> 0"), "mass_kg": ("mass", "> 
 
 def driver_from_dict(raw: dict, name: str = "") -> DriverSpec:
     problems: list[str] = []
-    unknown_keys(problems, "", raw, ("cycle", "route", "yaw", "controller"))
+    unknown_keys(problems, "", raw, ("cycle", "route", "yaw", "torque", "controller"))
+    torque = _torque_profile(problems, table(problems, raw, "torque"))
     cycle = table(problems, raw, "cycle")
+    if torque[0] and not cycle:
+        cycle = {"x": [0.0, torque[0][-1]], "speed_m_s": [0.0, 0.0]}      # not used in open loop
     unknown_keys(problems, "cycle.", cycle, ("basis", "x", "speed_m_s"))
     basis = cycle.get("basis", "time")
     if basis not in ("time", "distance"):
@@ -69,7 +76,24 @@ def driver_from_dict(raw: dict, name: str = "") -> DriverSpec:
         raise ConfigError(problems, source=name or None, what="driver description")
     return DriverSpec(cycle_x=tuple(xs), cycle_speed=tuple(vs), cycle_basis=basis,
                       route=tuple(tuple(map(float, p)) for p in points), yaw_time=tuple(yaw_t),
-                      yaw_rate=tuple(yaw_r), **values)
+                      yaw_rate=tuple(yaw_r), torque_time=torque[0], torque_right=torque[1], torque_left=torque[2],
+                      **values)
+
+
+def _torque_profile(problems: list, torque: dict) -> tuple:
+    """(time_s, right_Nm, left_Nm) tuples of an open-loop [torque] table; empty without one."""
+    if not torque:
+        return (), (), ()
+    unknown_keys(problems, "torque.", torque, ("time_s", "right_Nm", "left_Nm"))
+    times = number_list(problems, "torque.time_s", torque.get("time_s"), None, ">= 0", each="point")
+    n = len(times) if times else None
+    right = number_list(problems, "torque.right_Nm", torque.get("right_Nm"), n, "finite", each="torque.time_s point")
+    left = number_list(problems, "torque.left_Nm", torque.get("left_Nm"), n, "finite", each="torque.time_s point")
+    if times is not None and (len(times) < 1 or np.any(np.diff(times) < 0)):
+        problems.append(f"torque.time_s = {fmt(times)}: must not decrease, with >= 1 point")
+    if times is None or right is None or left is None:
+        return (), (), ()
+    return tuple(map(float, times)), tuple(map(float, right)), tuple(map(float, left))
 
 
 def load_driver(path: str | Path) -> DriverSpec:

@@ -78,6 +78,7 @@ class Component:
         self._bool_vrs = [self.vr[n] for n in self.bool_out]
         self._int_vrs = [self.vr[n] for n in self.int_out]
         self.log: list[tuple[int, str, str]] = []
+        self.busy_s = 0.0                                 # wall time spent inside this FMU's calls
         self._callbacks = recording_callbacks(self.log)   # kept alive with the instance
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
@@ -117,6 +118,7 @@ class RunResult:
     wall_time_s: float = 0.0
     steps: int = 0
     iterations: int = 0                            # repeated passes used by iterative coupling
+    fmu_time_s: dict = field(default_factory=dict)  # FMU name -> wall time inside its FMI calls [s]
 
 
 def build_fmus(scenario, fmu_dir: Path) -> dict[str, Path]:
@@ -221,6 +223,7 @@ def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = Tru
         result = RunResult(True, "completed", n_steps * h, _flatten(outputs), initial,
                            _time.perf_counter() - start_wall, n_steps)
         result.iterations = n_iterations
+        result.fmu_time_s = {name: comp.busy_s for name, comp in components.items()}
         return result
     except FMUFailure as exc:
         return RunResult(False, str(exc), t, {}, {}, _time.perf_counter() - start_wall, k)
@@ -230,12 +233,15 @@ def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = Tru
 
 
 def _call(comp: Component, t: float, what: str, function, *args, **kwargs):
+    start = _time.perf_counter()
     try:
         return function(*args, **kwargs)
     except FMICallException as exc:
         log = "; ".join(f"[{STATUS[s]}] {m}" for s, _, m in comp.log[-8:]) or "(no log messages)"
         raise FMUFailure(f"{comp.name} FMU failed at t = {t:.6g} s: {what} returned "
                          f"{STATUS[getattr(exc, 'status', 3)]}. FMU log: {log}") from None
+    finally:
+        comp.busy_s += _time.perf_counter() - start
 
 
 EXTRAPOLATED = {("gnt", "omega_r0"), ("gnt", "omega_l0")}   # to mid-step for the powertrain

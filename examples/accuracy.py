@@ -5,7 +5,7 @@ at 1, 5, 10 and 20 ms communication steps and as one ODE (cosim.monolithic),
 and prints the errors in final position, energy drawn and energy recovered,
 plus wall times and real-time factors measured in the same run.
 
-Run:  python examples/accuracy.py [--t-end 60] [--steps 0.001 0.005 0.01 0.02]
+Run:  python examples/accuracy.py [--t-end 60] [--steps 0.02 0.01 0.005 0.001]
 """
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ from cosim.scenario import load_scenario  # noqa: E402
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--t-end", type=float, default=None, help="simulate only this long [s]")
-    parser.add_argument("--steps", type=float, nargs="+", default=[0.001, 0.005, 0.01, 0.02])
+    parser.add_argument("--steps", type=float, nargs="+", default=[0.02, 0.01, 0.005, 0.001])
     args = parser.parse_args(argv)
     sys.stdout.reconfigure(line_buffering=True)      # long run: show each line as it comes
     scenario = load_scenario()

@@ -1,0 +1,55 @@
+"""One scenario end to end: build the FMUs, export the SSP, co-simulate, summarize, plot.
+
+Used by ``gnt-cosim run`` and by scripts (the chapter-6 examples, studies);
+the data flow is scenario -> FMUs -> results.csv -> summary.json -> PNGs.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import master
+from .ssp import export_ssp
+from .summary import summarize
+
+
+@dataclass
+class ScenarioRun:
+    result: master.RunResult
+    summary: dict             # empty when the run stopped early
+    out_dir: Path
+
+    @property
+    def results_csv(self) -> Path:
+        return self.out_dir / "results.csv"
+
+
+def run_scenario(scenario, out_dir: str | Path, step: float | None = None, coupling: str | None = None,
+                 iterations: int | None = None, progress: bool = True, plots: bool = True,
+                 fmus: dict | None = None) -> ScenarioRun:
+    """Run ``scenario`` into ``out_dir``; ``fmus`` reuses FMUs built before (else built into out_dir/fmus).
+
+    Raises ConfigError for an invalid vehicle, powertrain or driver file and
+    RuntimeError when a build fails; an FMU failure during the run is not an
+    exception: the returned ``result.completed`` is False and results up to
+    that time are in ``results.csv``.
+    """
+    out = Path(out_dir)
+    if fmus is None:
+        fmus = master.build_fmus(scenario, out / "fmus")
+        export_ssp(fmus, out / "system.ssp")          # the same loop for SSP tools (fmpy.ssp and others)
+    result = master.run(scenario, fmus, out / "results.csv", progress=progress, step=step, coupling=coupling,
+                        iterations=scenario.iterations if iterations is None else iterations,
+                        iteration_tol=scenario.iteration_tol)
+    if not result.completed:
+        return ScenarioRun(result, {}, out)
+    summary = summarize(result.final, result.initial)
+    summary.update(wall_time_s=result.wall_time_s, real_time_factor=scenario.t_end / result.wall_time_s,
+                   step_s=step or scenario.step, coupling=coupling or scenario.coupling)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if plots:
+        from .plots import write_plots
+
+        write_plots(out / "results.csv", summary, scenario, out)
+    return ScenarioRun(result, summary, out)
