@@ -3,8 +3,9 @@
 Given the wheel speeds and the torque each wheel is asked for, decide the
 motor current references, the friction-brake torques and which limit acted.
 
-A braking request (torque against the motion) is met first by the motor as a
-generator, within, in this order: the speed floor (the back-EMF must beat
+A braking request (torque against the motion, more than the drive's own drag;
+a lighter one is met by motoring the difference, so that the wheel torque is
+continuous in the request) is met first by the motor as a generator, within, in this order: the speed floor (the back-EMF must beat
 resistance and brush drop), the motor current limit, the chopper current
 limit, the battery's charge acceptance (with its voltage ceiling) and the SOC
 ceiling. Each reduction of regenerative wheel torque is attributed to the limit
@@ -105,7 +106,10 @@ def make_plan(pt, pack, omega, tau_cmd, soc: float, v1: float, v2: float) -> Pla
         w_m = g.ratio * w
         i_req = (motor_torque_for(cmd, w, g) + motor_friction(w_m, m)) / m.kt_Nm_per_A
         holding = abs(w) <= STANDSTILL_RAD_S and cmd < 0.0   # "negative = braking": hold on the brakes
-        braking = (cmd * w < 0.0 and abs(w) > STANDSTILL_RAD_S) or holding
+        # braking = the motor generates; a request below the drive's own drag is met by motoring the
+        # difference, so that the wheel torque is continuous in the request (no jump at zero torque)
+        generating = i_req * w < 0.0
+        braking = (cmd * w < 0.0 and abs(w) > STANDSTILL_RAD_S and generating) or holding
         plan.braking[s] = braking
         if holding:
             sign[s], a = 1.0, 0.0
