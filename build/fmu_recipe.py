@@ -162,6 +162,35 @@ def python_runtime() -> str:
     return f"libpython={libpython}\nexecutable={sys.executable}\nversion={version}\n"
 
 
+def installed_pythonfmu():
+    """(FmuBuilder, version) of the installed pythonfmu, with its wrapper binaries.
+
+    Every pythonfmu FMU carries a copy of the ``pythonfmu`` package in its
+    resources, without the binaries. An FMU run in this process (the master
+    in a Python host) imports that copy when pythonfmu was not imported yet,
+    and the copy's directory is deleted when the master closes the FMU; a
+    build afterwards would then find no wrapper binary. So the installed
+    package is imported here, replacing such a copy.
+    """
+    import importlib
+    import sys
+    from importlib.metadata import distribution
+
+    module = sys.modules.get("pythonfmu")
+    if module is not None and not (Path(module.__file__).parent / "resources" / "binaries").is_dir():
+        for name in [n for n in sys.modules if n == "pythonfmu" or n.startswith("pythonfmu.")]:
+            del sys.modules[name]
+        site = str(Path(distribution("pythonfmu").locate_file("pythonfmu")).parent)
+        sys.path.insert(0, site)
+        try:
+            importlib.import_module("pythonfmu")
+        finally:
+            sys.path.remove(site)
+    from pythonfmu import FmuBuilder, __version__
+
+    return FmuBuilder, __version__
+
+
 def build_fmu(model_identifier: str, script_name: str, write_script, project_files, variables: dict,
               description: str, documentation: str, out_dir: Path, cc: str | None = None) -> Path:
     """Build ``out_dir/<model_identifier>.fmu``.
@@ -170,8 +199,7 @@ def build_fmu(model_identifier: str, script_name: str, write_script, project_fil
     project files; ``variables`` maps every Real variable name to its
     :class:`gnt_fmu.variables.Variable` (units, bounds, dependencies).
     """
-    from pythonfmu import FmuBuilder
-    from pythonfmu import __version__ as pythonfmu_version
+    FmuBuilder, pythonfmu_version = installed_pythonfmu()
 
     from gnt_fmu import __version__
 
@@ -182,6 +210,7 @@ def build_fmu(model_identifier: str, script_name: str, write_script, project_fil
         staging = Path(tmp) / "stage"
         staging.mkdir()
         script, files, tag = write_script(staging)
+        forget_modules(tag)        # copies of the same build imported by an FMU run in this process
         try:
             raw_fmu = FmuBuilder.build_FMU(script, dest=Path(tmp) / "raw", project_files=[*files, *project_files],
                                            canGetAndSetFMUstate=True, canSerializeFMUstate=True)
@@ -192,6 +221,11 @@ def build_fmu(model_identifier: str, script_name: str, write_script, project_fil
         shim = compile_shim(Path(tmp) / f"{model_identifier}.so", cc)
         out_dir.mkdir(parents=True, exist_ok=True)
         target = out_dir / f"{model_identifier}.fmu"
+        with zipfile.ZipFile(raw_fmu) as src:
+            names = src.namelist()
+        if f"binaries/linux64/{model_identifier}.so" not in names:
+            raise BuildError(f"pythonfmu's FMU has no binaries/linux64/{model_identifier}.so (it has: "
+                             f"{', '.join(n for n in names if n.startswith('binaries/')) or 'no binaries'})")
         with zipfile.ZipFile(raw_fmu) as src, zipfile.ZipFile(target.with_suffix(".tmp"), "w",
                                                               zipfile.ZIP_DEFLATED) as dst:
             for item in src.infolist():

@@ -82,7 +82,11 @@ class Component:
         self._callbacks = recording_callbacks(self.log)   # kept alive with the instance
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate(loggingOn=False, callbacks=self._callbacks)
+        try:
+            self.fmu.instantiate(loggingOn=False, callbacks=self._callbacks)
+        except Exception:  # noqa: BLE001 - FMPy raises a bare Exception; name the FMU and give its log
+            log = "; ".join(f"[{STATUS[s]}] {m}" for s, _, m in self.log[-8:]) or "(no log messages)"
+            raise FMUFailure(f"{name} FMU failed at t = 0 s: fmi2Instantiate returned NULL. FMU log: {log}") from None
 
     @property
     def columns(self) -> list[str]:

@@ -162,3 +162,24 @@ def test_iterative_coupling_with_rollback(short_run, tmp_path):
     assert iterated.completed and iterated.iterations > 0
     error = lambda f: abs(f["gnt.x0"] - ref["gnt.x0"])                  # noqa: E731
     assert error(iterated.final) < error(explicit)
+
+
+def test_build_after_running_fmus_in_this_process(short_run, tmp_path):
+    """FMUs run in this process import pythonfmu from their own (later deleted) resources; a build
+    afterwards must still use the installed pythonfmu and ship the wrapper binary."""
+    import zipfile
+    from dataclasses import replace
+
+    from cosim import master
+    from cosim.scenario import load_scenario
+    from gnt_fmu_build.driver_fmu import build_driver
+
+    scenario = replace(load_scenario(short_run.parent / "scenario.toml"), t_end=0.1)
+    fmus = {"gnt": short_run / "fmus/gnt/GNTVehicle.fmu", "powertrain": short_run / "fmus/powertrain/Powertrain.fmu",
+            "driver": short_run / "fmus/driver/Driver.fmu"}
+    assert master.run(scenario, fmus, tmp_path / "r.csv", progress=False).completed
+    built = build_driver(short_run.parent / "driver.toml", tmp_path / "driver")
+    names = zipfile.ZipFile(built).namelist()
+    assert {"binaries/linux64/Driver.so", "binaries/linux64/Driver_pythonfmu.so"} <= set(names)
+    rerun = master.run(scenario, {**fmus, "driver": built}, tmp_path / "r2.csv", progress=False)
+    assert rerun.completed, rerun.message

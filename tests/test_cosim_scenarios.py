@@ -71,7 +71,7 @@ def test_aerodynamic_run_reaches_2_8_N_of_drag(tmp_path):
     r, s = run(tmp_path, "aero.toml")
     v = r["gnt.v0"][-1]
     drag = r["gnt.P_drag"][-1] / v
-    assert drag == pytest.approx(3 * 0.5 * 1.0 * 1.0 * 0.5 * v ** 2, rel=1e-9)
+    assert drag == pytest.approx(3 * 0.5 * 1.0 * 1.0 * 0.5 * v ** 2, rel=1e-6)    # drag speed smoothed near 0
     assert drag == pytest.approx(2.8, rel=0.1)
     assert v < (2 * 1.0 / R) * 5.0 / (3 * MV)          # drag slows it against the drag-free closed form
     assert abs(s["energy_closure_rel_error"]) < 1e-3

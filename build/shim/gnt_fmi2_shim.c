@@ -223,15 +223,21 @@ static void at_exit(void) {
 #define LOAD_W(field, symbol) W.field = dlsym(W.handle, symbol); \
     if (W.field == NULL) { snprintf(load_error, sizeof load_error, "wrapper lacks %s", symbol); return 0; }
 
-static int load_wrapper(void) {
+/* The wrapper sits next to this library in the unzipped FMU: <fmu>/binaries/linux64/<id>_pythonfmu.so.
+   Its directory comes from the resource location of this instantiation, not from where this
+   library was loaded: a host may unzip the same FMU again into a directory that reuses the file
+   identity of an earlier, deleted copy, and the loader then hands back the earlier copy's path. */
+static int load_wrapper(const char *resources) {
     if (W.handle) return 1;
     Dl_info info;
     if (!dladdr((void *)&load_wrapper, &info) || info.dli_fname == NULL) {
         snprintf(load_error, sizeof load_error, "cannot locate the shim library");
         return 0;
     }
+    const char *base = strrchr(info.dli_fname, '/');
+    base = base ? base + 1 : info.dli_fname;
     char path[PATH_MAX];
-    snprintf(path, sizeof path, "%s", info.dli_fname);
+    snprintf(path, sizeof path, "%s/../binaries/linux64/%s", resources, base);
     size_t n = strlen(path);
     if (n > 3 && strcmp(path + n - 3, ".so") == 0) path[n - 3] = '\0';
     strncat(path, "_pythonfmu.so", sizeof path - strlen(path) - 1);
@@ -328,7 +334,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     resource_dir(location, resources, sizeof resources);
     /* the stock wrapper strips exactly "file://": give it that form */
     snprintf(location_for_wrapper, sizeof location_for_wrapper, "file://%s", resources);
-    if (!start_python(resources) || !load_wrapper()) {
+    if (!start_python(resources) || !load_wrapper(resources)) {
         report(callbacks, name, fmi2Error, "fmi2Instantiate: %s", load_error);
         return NULL;
     }
