@@ -14,7 +14,9 @@ torque. A driving request is cut by the motor and chopper current limits, the
 chopper voltage (duty) limit, the battery discharge current, the battery
 voltage floor and the SOC floor (``torque_limited``). At standstill (wheel
 speed below ``STANDSTILL_RAD_S``) a positive request drives and a negative
-request is a braking request: the friction brakes hold the wheel.
+request is a braking request: the friction brakes hold the wheel (blended
+with the moving allocation between half that speed and it, so that the
+allocation is continuous in the wheel speed).
 """
 from __future__ import annotations
 
@@ -29,6 +31,7 @@ NONE, SPEED_FLOOR, MOTOR_CURRENT, CHOPPER_CURRENT, CHARGE_LIMIT, SOC_CEILING, OV
 DRIVE_MOTOR_CURRENT, DRIVE_CHOPPER_CURRENT, DRIVE_VOLTAGE, DISCHARGE_LIMIT, VOLTAGE_FLOOR, SOC_FLOOR = (
     11, 12, 13, 14, 15, 16)
 STANDSTILL_RAD_S = 0.01   # rad/s: below it a positive request drives and a negative one holds on the brakes
+HOLD_TORQUE_NM = 0.1      # N m: a negative request smaller than this at standstill is only partly held
 REGEN_LIMITS = {SPEED_FLOOR: "speed_floor", MOTOR_CURRENT: "motor_current", CHOPPER_CURRENT: "chopper_current",
                 CHARGE_LIMIT: "charge_limit", SOC_CEILING: "soc_ceiling"}
 CAUSE_TEXT = {
@@ -95,8 +98,34 @@ def _scale(limit_ok, lo=0.0, hi=1.0) -> float:
     return lo
 
 
+def hold_weight(w: float, cmd: float) -> float:
+    """How much a wheel is held on the brakes [0, 1]: 1 below half the standstill speed with a
+    request below -HOLD_TORQUE_NM, 0 above the standstill speed or for a request >= 0, linear
+    between in both (so that the allocation is continuous for integrators)."""
+    if cmd >= 0.0:
+        return 0.0
+    speed = min(max(2.0 - 2.0 * abs(w) / STANDSTILL_RAD_S, 0.0), 1.0)
+    return speed * min(-cmd / HOLD_TORQUE_NM, 1.0)
+
+
 def make_plan(pt, pack, omega, tau_cmd, soc: float, v1: float, v2: float) -> Plan:
     """Allocate the requested wheel torques for one step (see module docstring)."""
+    weights = [hold_weight(w, cmd) for w, cmd in zip(omega, tau_cmd)]
+    if all(x in (0.0, 1.0) for x in weights):
+        return _make_plan(pt, pack, omega, tau_cmd, soc, v1, v2, [x == 1.0 for x in weights])
+    held = _make_plan(pt, pack, omega, tau_cmd, soc, v1, v2, [x > 0.0 for x in weights])
+    moving = _make_plan(pt, pack, omega, tau_cmd, soc, v1, v2, [x == 1.0 for x in weights])
+    for s, x in enumerate(weights):
+        held.i_ref[s] = x * held.i_ref[s] + (1.0 - x) * moving.i_ref[s]
+        held.tau_brake[s] = x * held.tau_brake[s] + (1.0 - x) * moving.tau_brake[s]
+        if x < 0.5:
+            held.braking[s], held.cause[s] = moving.braking[s], moving.cause[s]
+    held.lost = {c: max(held.lost[c], moving.lost[c]) for c in held.lost}
+    return held
+
+
+def _make_plan(pt, pack, omega, tau_cmd, soc, v1, v2, hold) -> Plan:
+    """The allocation with the wheels flagged in ``hold`` held on the friction brakes."""
     m, g, c, b = pt.motor, pt.gearbox, pt.chopper, pt.battery
     emf = pack.ocv(soc) - v1 - v2
     plan = Plan()
@@ -105,11 +134,11 @@ def make_plan(pt, pack, omega, tau_cmd, soc: float, v1: float, v2: float) -> Pla
         w, cmd = omega[s], tau_cmd[s]
         w_m = g.ratio * w
         i_req = (motor_torque_for(cmd, w, g) + motor_friction(w_m, m)) / m.kt_Nm_per_A
-        holding = abs(w) <= STANDSTILL_RAD_S and cmd < 0.0   # "negative = braking": hold on the brakes
+        holding = hold[s]                                   # "negative = braking": hold on the brakes
         # braking = the motor generates; a request below the drive's own drag is met by motoring the
         # difference, so that the wheel torque is continuous in the request (no jump at zero torque)
         generating = i_req * w < 0.0
-        braking = (cmd * w < 0.0 and abs(w) > STANDSTILL_RAD_S and generating) or holding
+        braking = (cmd * w < 0.0 and abs(w) > 0.5 * STANDSTILL_RAD_S and generating) or holding
         plan.braking[s] = braking
         if holding:
             sign[s], a = 1.0, 0.0
