@@ -80,9 +80,10 @@ def build_gnt_vehicle(vehicle_file: str | Path, out_dir: str | Path, cc: str | N
         return script, files, tag
 
     n_segments = len(vehicle.segments)
+    slip = vehicle.options.friction_model == "lugre"     # structural: the slip model has more outputs
     variables = {v.name: v for v in INPUTS}
-    variables.update(output_variables(n_segments))
-    variables.update((v.name, v) for v in parameter_variables(n_segments))
+    variables.update(output_variables(n_segments, slip))
+    variables.update((v.name, v) for v in parameter_variables(n_segments, slip))
     description = (f"Generalized N-trailer mechanics, {vehicle.n_trailers} trailer(s), from "
                    f"{Path(vehicle_file).name}: exact nonholonomic dynamics, torques in, wheel speeds out")
     return build_fmu(MODEL_IDENTIFIER, f"gnt_vehicle_{tag}", write_script, (), variables, description,

@@ -5,7 +5,8 @@ Data flows one way: :mod:`config` (vehicle file) -> :mod:`model` (rhs) ->
 """
 from .config import ConfigError, Vehicle, load_vehicle, preset_path, vehicle_from_dict
 from .model import ENERGY_NAMES, INPUT_NAMES, GNTModel
+from .slip import SlipGNTModel, model_for
 
 __all__ = ["ConfigError", "Vehicle", "load_vehicle", "preset_path", "vehicle_from_dict",
-           "GNTModel", "INPUT_NAMES", "ENERGY_NAMES"]
+           "GNTModel", "SlipGNTModel", "model_for", "INPUT_NAMES", "ENERGY_NAMES"]
 __version__ = "0.1.0"

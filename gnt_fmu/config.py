@@ -43,8 +43,10 @@ from pathlib import Path
 import numpy as np
 
 from .validation import ConfigError, fmt as _fmt, number as _number, number_list as _number_list  # noqa: F401
-from .validation import read_toml, table as _table, toml_text, unknown_keys as _unknown_keys
+from .surfaces import LUGRE_KEYS, PRESETS as PRESET_SURFACES, LuGre, lugre_overrides, surface_named
+from .validation import read_toml, table as _table, unknown_keys as _unknown_keys
 
+FRICTION_MODELS = ("rolling", "lugre")
 SEGMENT_KEYS = ("a", "b", "L", "Lh", "m", "I", "r", "m_w", "I_w", "Cd", "A")
 
 
@@ -73,12 +75,13 @@ class Environment:
 
 @dataclass(frozen=True)
 class TerrainArea:
-    """A terrain type over an axis-aligned rectangle: its rolling-resistance coefficient."""
+    """A terrain type over an axis-aligned rectangle: rolling resistance and LuGre friction."""
 
     type: str
     mu_rr: float                         # 1
     x: tuple[float, float]               # m, [x_min, x_max]
     y: tuple[float, float]               # m, [y_min, y_max]
+    lugre: LuGre = field(default_factory=LuGre)
 
 
 @dataclass(frozen=True)
@@ -95,6 +98,8 @@ class TerrainSpec:
     heightmap: Path | None = None       # CSV of a gridded height field [m]
     areas: tuple = ()                   # TerrainArea, in order of precedence
     smoothing: float = 0.5              # m
+    surface: str = ""                   # surface preset outside every area ("" = none named)
+    lugre: LuGre = field(default_factory=LuGre)   # LuGre friction outside every area
 
 
 @dataclass(frozen=True)
@@ -113,13 +118,17 @@ class ModelOptions:
     ``v_eps_roll`` [m/s]: rolling resistance uses ``tanh(v / v_eps_roll)`` as a
     smooth sign. ``omega_eps_brake`` [rad/s]: the same for the friction brake.
     ``v_eps_drag`` [m/s]: the epsilon of eq. 4.62. ``jackknife_limit`` [rad]: the
-    simulation stops when any ``|beta_i|`` exceeds it.
+    simulation stops when any ``|beta_i|`` exceeds it. ``friction_model``:
+    ``"rolling"`` (longitudinal rolling constraints, 2 degrees of freedom) or
+    ``"lugre"`` (every wheel spin free, a LuGre tyre force at every wheel,
+    2N + 4 degrees of freedom; :mod:`gnt_fmu.slip`).
     """
 
     v_eps_roll: float = 0.01
     omega_eps_brake: float = 0.01
     v_eps_drag: float = 1e-3
     jackknife_limit: float = 1.5
+    friction_model: str = "rolling"     # "rolling" (pure rolling) or "lugre" (longitudinal slip)
 
 
 @dataclass(frozen=True)
@@ -191,8 +200,11 @@ def _environment(problems: list[str], raw: dict) -> Environment:
 
 def _terrain(problems: list[str], raw: dict, n_segments: int, base_dir: Path | None) -> TerrainSpec:
     table = _table(problems, raw, "terrain")
-    _unknown_keys(problems, "terrain.", table, ("mu_rr", "slope", "heightmap", "areas", "smoothing"))
-    mu = table.get("mu_rr", 0.0)
+    _unknown_keys(problems, "terrain.", table, ("mu_rr", "slope", "heightmap", "areas", "smoothing", "surface",
+                                               "lugre"))
+    surface = surface_named(problems, "terrain.surface", table["surface"]) if "surface" in table else None
+    base_lugre = lugre_overrides(problems, "terrain.lugre", table.get("lugre"), surface.lugre if surface else LuGre())
+    mu = table.get("mu_rr", surface.mu_rr if surface else 0.0)
     if isinstance(mu, list):
         mu_list = _number_list(problems, "terrain.mu_rr", mu, n_segments, ">= 0") or [0.0] * n_segments
     else:
@@ -226,21 +238,29 @@ def _terrain(problems: list[str], raw: dict, n_segments: int, base_dir: Path | N
         if not isinstance(area, dict):
             problems.append(f"{path} = {_fmt(area)}: must be a table")
             continue
-        _unknown_keys(problems, f"{path}.", area, ("type", "mu_rr", "x", "y"))
+        _unknown_keys(problems, f"{path}.", area, ("type", "mu_rr", "x", "y", "lugre"))
         kind = area.get("type", f"area {k}")
         if not isinstance(kind, str):
             problems.append(f"{path}.type = {_fmt(kind)}: must be a name")
-        mu_area = _number(problems, f"{path}.mu_rr", area.get("mu_rr"), ">= 0")
+        preset = PRESET_SURFACES.get(kind) if isinstance(kind, str) else None
+        if preset is None and "mu_rr" not in area:
+            problems.append(f"{path}: type {_fmt(kind)} is not a surface preset (available: "
+                            f"{', '.join(PRESET_SURFACES)}), so it needs its own mu_rr")
+            continue
+        mu_area = _number(problems, f"{path}.mu_rr", area.get("mu_rr", preset.mu_rr if preset else None), ">= 0")
+        area_lugre = lugre_overrides(problems, f"{path}.lugre", area.get("lugre"),
+                                     preset.lugre if preset else base_lugre)
         xs = _number_list(problems, f"{path}.x", area.get("x"), 2, "finite", each="bound, [x_min, x_max]")
         ys = _number_list(problems, f"{path}.y", area.get("y"), 2, "finite", each="bound, [y_min, y_max]")
         for name, bounds in (("x", xs), ("y", ys)):
             if bounds is not None and not bounds[0] < bounds[1]:
                 problems.append(f"{path}.{name} = {_fmt(bounds)}: must be [min, max] with min < max")
         if None not in (mu_area, xs, ys) and isinstance(kind, str):
-            areas.append(TerrainArea(kind, mu_area, tuple(xs), tuple(ys)))
+            areas.append(TerrainArea(kind, mu_area, tuple(xs), tuple(ys), area_lugre))
     smoothing = _number(problems, "terrain.smoothing", table.get("smoothing", 0.5), "> 0")
     return TerrainSpec(mu_rr=tuple(mu_list), slope=tuple(slope or (0.0, 0.0)), heightmap=heightmap,
-                       areas=tuple(areas), smoothing=smoothing or 0.5)
+                       areas=tuple(areas), smoothing=smoothing or 0.5, surface=surface.name if surface else "",
+                       lugre=base_lugre)
 
 
 def _initial(problems: list[str], raw: dict, n_segments: int) -> InitialState:
@@ -271,8 +291,13 @@ def _options(problems: list[str], raw: dict) -> ModelOptions:
     names = tuple(defaults.__dataclass_fields__)
     _unknown_keys(problems, "model.", table, names)
     values = {}
+    model = table.get("friction_model", defaults.friction_model)
+    if model not in FRICTION_MODELS:
+        problems.append(f"model.friction_model = {_fmt(model)}: must be one of {', '.join(FRICTION_MODELS)}")
+    else:
+        values["friction_model"] = model
     for name in names:
-        if name in table:
+        if name in table and name != "friction_model":
             value = _number(problems, f"model.{name}", table[name], "> 0")
             if value is not None:
                 values[name] = value
@@ -348,12 +373,12 @@ def vehicle_to_dict(vehicle: Vehicle) -> dict:
     gives an equal vehicle.
     """
     terrain = {"mu_rr": list(vehicle.terrain.mu_rr), "slope": list(vehicle.terrain.slope),
-               "smoothing": vehicle.terrain.smoothing}
+               "smoothing": vehicle.terrain.smoothing, "lugre": lugre_to_dict(vehicle.terrain.lugre)}
     if vehicle.terrain.heightmap is not None:
         terrain["heightmap"] = str(vehicle.terrain.heightmap)
     if vehicle.terrain.areas:
-        terrain["areas"] = [{"type": a.type, "mu_rr": a.mu_rr, "x": list(a.x), "y": list(a.y)}
-                            for a in vehicle.terrain.areas]
+        terrain["areas"] = [{"type": a.type, "mu_rr": a.mu_rr, "x": list(a.x), "y": list(a.y),
+                             "lugre": lugre_to_dict(a.lugre)} for a in vehicle.terrain.areas]
     init = vehicle.initial
     return {
         "environment": {"g": vehicle.environment.g, "rho_air": vehicle.environment.rho_air},
@@ -365,6 +390,14 @@ def vehicle_to_dict(vehicle: Vehicle) -> dict:
     }
 
 
+def lugre_to_dict(lugre: LuGre) -> dict:
+    """LuGre parameters under their file keys (``terrain.lugre``, ``[[terrain.areas]] lugre``)."""
+    return {key: getattr(lugre, name) for key, (name, _) in LUGRE_KEYS.items()}
+
+
 def vehicle_toml(raw: dict) -> str:
     """A raw vehicle description as TOML in the contract layout (tables, then [[segment]])."""
-    return toml_text(raw, ("environment", "terrain", "initial", "model"), ("segment",))
+    import tomli_w
+
+    order = ("environment", "terrain", "initial", "model", "segment")
+    return tomli_w.dumps({key: raw[key] for key in order if key in raw})

@@ -69,14 +69,16 @@ class ReducedEquations:
         return np.array(((self.m11, self.m12), (self.m12, self.m22)))
 
 
-def reduced_equations(params, tw, grads, mus) -> ReducedEquations:
+def reduced_equations(params, tw, grads, mus, applied=None) -> ReducedEquations:
     """Assemble eq. 4.78 in one pass over the segments (Kane's method, see module doc).
 
     ``params``: :class:`gnt_fmu.model.ModelParameters`; ``tw``:
     :class:`gnt_fmu.kinematics.ChainTwists`; ``grads``: per segment the height
     gradients at the CoM, right and left wheel and the wheels' cos(slope), see
     :meth:`gnt_fmu.terrain.HeightField.segment_gradients`; ``mus``: per segment the
-    rolling-resistance coefficients under the right and left wheel.
+    rolling-resistance coefficients under the right and left wheel; ``applied``:
+    optional per segment ``(Q_w, Q_v)`` of further applied forces (the tyre
+    forces of the slip model), entering ``Qbar`` with a minus sign.
     """
     m11 = m12 = m22 = 0.0
     c1 = c2 = g1 = g2 = q1 = q2 = 0.0
@@ -106,8 +108,11 @@ def reduced_equations(params, tw, grads, mus) -> ReducedEquations:
         c2 += k12 * iw + k22 * iv
         g1 -= k11 * gw + k21 * gv
         g2 -= k12 * gw + k22 * gv
-        q1 -= k11 * (rw + dw) + k21 * (rv + dv)
-        q2 -= k12 * (rw + dw) + k22 * (rv + dv)
+        fw, fv = rw + dw, rv + dv
+        if applied is not None:
+            fw, fv = fw + applied[i][0], fv + applied[i][1]
+        q1 -= k11 * fw + k21 * fv
+        q2 -= k12 * fw + k22 * fv
         p_grav -= gw * w + gv * v
         p_roll += pr
         p_drag += pd

@@ -16,8 +16,9 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 from .config import vehicle_from_dict, vehicle_to_dict
 from .fmu_base import DISCARD, ERROR, TIME_VR, ProjectSlave
-from .integration import Stepper, Tolerances
-from .model import GNTModel, input_problems
+from .integration import Tolerances, stepper_for
+from .model import input_problems
+from .slip import model_for
 from .variables import INPUTS, output_variables, parameter_variables
 
 
@@ -42,8 +43,9 @@ class GNTVehicleSlave(ProjectSlave):
         n_segments = len(self._raw["segment"])
         self._model = None
         self._stepper = None
-        self._register_all(inputs=INPUTS, outputs=list(output_variables(n_segments)),
-                           parameters=parameter_variables(n_segments))
+        slip = self._raw["model"]["friction_model"] == "lugre"    # structural, fixed at build time
+        self._register_all(inputs=INPUTS, outputs=list(output_variables(n_segments, slip)),
+                           parameters=parameter_variables(n_segments, slip))
 
     # --------------------------------------------------------------- model
     def _build(self) -> bool:
@@ -61,10 +63,10 @@ class GNTVehicleSlave(ProjectSlave):
             return False
         if self._tolerance is not None and 0 < self._tolerance < tolerances.rtol:
             tolerances = replace(tolerances, rtol=self._tolerance)   # the tighter of master's and parameter
-        self._model = GNTModel(vehicle)
+        self._model = model_for(vehicle)
         # no t_bound at the stop time: a master may step past it, and the first step after a
         # restart must not be clipped by it
-        self._stepper = Stepper(self._model, self._model.initial_state(), self._start_time, tolerances)
+        self._stepper = stepper_for(self._model, self._model.initial_state(), self._start_time, tolerances)
         return True
 
     def _advance(self, current_time, step_size, u) -> None:

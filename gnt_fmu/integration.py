@@ -8,7 +8,7 @@ both give the same answer for the same inputs. It stops early, with a
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -262,3 +262,46 @@ class Stepper:
         if pending is not None:
             self._pending = Jackknife(time=pending["time"], joint=pending["joint"], angle=pending["angle"],
                                       limit=pending["limit"], state=np.array(pending["state"]))
+
+
+class RestartingStepper:
+    """The :class:`Stepper` interface for stiff models: a fresh LSODA integration per step.
+
+    The LuGre slip model (:mod:`gnt_fmu.slip`) has stiff bristle and wheel-slip
+    modes; LSODA switches to BDF where they act. Its Fortran work arrays cannot
+    be saved, so each communication step starts a new integration from the
+    step's initial state (results then depend slightly on the communication
+    step, within the tolerance); the state to save is just ``(t, x)``.
+    """
+
+    def __init__(self, model, x0: np.ndarray, t0: float, tolerances: Tolerances = Tolerances(method="LSODA"),
+                 t_bound: float = np.inf):
+        self.model = model
+        self.tolerances = tolerances if tolerances.method != "DOP853" else Tolerances(
+            rtol=tolerances.rtol, atol=tolerances.atol, method="LSODA", max_step=tolerances.max_step)
+        self.t = float(t0)
+        self.x = np.array(x0, dtype=float)
+        self.n_rhs = 0
+
+    def advance(self, t_target: float, u) -> Jackknife | None:
+        """Integrate to ``t_target`` [s] with ``u`` held; returns a :class:`Jackknife` or None."""
+        u = np.array([float(v) for v in u])
+        seg = advance(self.model, self.x, self.t, float(t_target), lambda t: u, self.tolerances)
+        self.n_rhs += seg.n_rhs
+        self.t, self.x = float(seg.t[-1]), seg.x[-1].copy()
+        if seg.jackknife is not None:
+            return replace(seg.jackknife, state=self.x.copy())
+        return None
+
+    def get_state(self) -> dict:
+        return {"t": self.t, "x": self.x.tolist(), "n_rhs": self.n_rhs}
+
+    def set_state(self, state: dict) -> None:
+        self.t, self.x, self.n_rhs = float(state["t"]), np.array(state["x"], dtype=float), int(state["n_rhs"])
+
+
+def stepper_for(model, x0: np.ndarray, t0: float, tolerances: Tolerances = Tolerances()):
+    """The stepper that suits the model: DOP853 running on across steps, or LSODA restarted per step."""
+    if getattr(model, "stiff", False):
+        return RestartingStepper(model, x0, t0, tolerances)
+    return Stepper(model, x0, t0, tolerances)

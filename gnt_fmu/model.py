@@ -110,6 +110,9 @@ class Evaluation:
     tau_brake: tuple           # signed brake torque on the wheels [N m]
     equations: dynamics.ReducedEquations
     powers: dict
+    spin_dot: list | None = None     # slip model: wheel spin accelerations [rad/s2], segment order
+    z_dot: list | None = None        # slip model: bristle rates [m/s]
+    wheels: list | None = None       # slip model: per wheel (v_r [m/s], slip ratio [1], tyre force [N])
 
     @property
     def Mbar(self) -> np.ndarray:
@@ -131,11 +134,16 @@ class Evaluation:
 class GNTModel:
     """Rigid GNT under pure rolling: 2 degrees of freedom, O(N) right-hand side.
 
+    ``stiff`` tells the integrators which method suits the model (DOP853 here;
+    the slip model of :mod:`gnt_fmu.slip` is stiff).
+
     Parameters
     ----------
     vehicle : gnt_fmu.config.Vehicle
         A validated vehicle description.
     """
+
+    stiff = False
 
     def __init__(self, vehicle):
         self.vehicle = vehicle
@@ -234,6 +242,11 @@ class GNTModel:
     def outputs(self, x, u) -> dict[str, float]:
         """Output values at (x, u), keyed by :meth:`output_names`."""
         ev = self.evaluate(x, u)
+        out = self._common_outputs(ev, x, u)
+        out.update(zip(ENERGY_NAMES, (float(e) for e in x[self.i_energy])))
+        return {name: out[name] for name in self.output_names()}
+
+    def _common_outputs(self, ev, x, u) -> dict[str, float]:
         out = {}
         for i in range(self.n_segments):
             out[f"x{i}"], out[f"y{i}"] = ev.points.axle_x[i], ev.points.axle_y[i]
@@ -244,7 +257,6 @@ class GNTModel:
         out["v0"], out["w0"] = ev.twists.v[0], ev.twists.w[0]
         out.update(ev.powers)
         out["eta"] = power.instantaneous_efficiency(ev.powers)
-        out.update(zip(ENERGY_NAMES, (float(e) for e in x[self.i_energy])))
         out["KE"] = dynamics.kinetic_energy(ev.twists, self.params.Mw, self.params.Mv)
         out["PE"] = self.potential_energy(x, (u[4], u[5]))
-        return {name: out[name] for name in self.output_names()}
+        return out

@@ -15,14 +15,15 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
 
 from .inputs import parse_signal
 from .integration import Jackknife, Tolerances, advance
-from .model import INPUT_NAMES, GNTModel, InputError
+from .model import INPUT_NAMES, InputError
+from .slip import model_for
 from .variables import units_of
 
 Signal = Callable[[float], float] | float
@@ -84,7 +85,9 @@ def simulate(vehicle, tau_r: Signal, tau_l: Signal, t_end: float, dt_out: float,
     for name, value in (("t_end", t_end), ("dt_out", dt_out)):
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"{name} = {value}: must be finite and > 0")
-    model = GNTModel(vehicle)
+    model = model_for(vehicle)
+    if model.stiff and tolerances.method == Tolerances.method:      # the default DOP853: use a stiff method
+        tolerances = replace(tolerances, method="LSODA")
     u_of_t = input_function(tau_r, tau_l, tau_brake_r, tau_brake_l, slope_x, slope_y)
     n_out = int(np.floor(t_end / dt_out + 1e-9))
     t_samples = np.append(dt_out * np.arange(n_out + 1), [] if np.isclose(n_out * dt_out, t_end) else [t_end])
@@ -123,7 +126,7 @@ def _tabulate(model, times, states, u_of_t, jackknife, stats) -> SimulationResul
     names = model.output_names()
     columns = {name: np.array([row[name] for row in rows]) for name in names}
     inputs = np.array([u_of_t(t) for t in times])
-    units = units_of(model.n_segments)
+    units = units_of(model.n_segments, slip=model.stiff)
     return SimulationResult(time=times, columns=columns, units=units,
                             inputs={n: inputs[:, k] for k, n in enumerate(INPUT_NAMES)},
                             jackknife=jackknife, stats=stats)

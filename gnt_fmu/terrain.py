@@ -133,7 +133,7 @@ def slope_angle_gradient(angle_deg: float) -> float:
 
 
 class TerrainTypes:
-    """Rolling-resistance coefficient over the plane: per-segment base values and typed areas.
+    """Rolling resistance and LuGre friction over the plane: per-segment base values and typed areas.
 
     Each area blends in with a smooth box ``w = s(x) s(y)``,
     ``s(x) = (tanh((x - x_min)/l) - tanh((x - x_max)/l)) / 2`` (``l`` the
@@ -144,6 +144,28 @@ class TerrainTypes:
         self.base = [float(v) for v in spec.mu_rr]
         self.areas = [(a.mu_rr, a.x[0], a.x[1], a.y[0], a.y[1]) for a in spec.areas]
         self.inv_l = 1.0 / spec.smoothing
+        self.base_lugre = spec.lugre.as_tuple()
+        self.area_lugre = [a.lugre.as_tuple() for a in spec.areas]
+
+    def _weights(self, x: float, y: float) -> list:
+        k = self.inv_l
+        return [0.25 * (math.tanh((x - x0) * k) - math.tanh((x - x1) * k)) * (math.tanh((y - y0) * k) -
+                                                                              math.tanh((y - y1) * k))
+                for _, x0, x1, y0, y1 in self.areas]
+
+    def lugre(self, x: float, y: float) -> tuple:
+        """LuGre parameters (mu_s, mu_c, v_s, sigma0, sigma1, sigma2) at (x, y), blended like mu_rr."""
+        params = list(self.base_lugre)
+        for w, area in zip(self._weights(x, y), self.area_lugre):
+            params = [p + (q - p) * w for p, q in zip(params, area)]
+        return tuple(params)
+
+    def wheel_lugre(self, points) -> list:
+        """Per segment (LuGre at the right wheel, LuGre at the left wheel) for ChainPoints."""
+        if not self.areas:
+            return [(self.base_lugre, self.base_lugre)] * len(self.base)
+        return [(self.lugre(points.right_x[i], points.right_y[i]), self.lugre(points.left_x[i], points.left_y[i]))
+                for i in range(len(self.base))]
 
     def coefficient(self, segment: int, x: float, y: float) -> float:
         mu = self.base[segment]

@@ -118,27 +118,3 @@ def get_key_path(raw: dict, path: str):
         key, _, index = part.partition("[")
         node = node[key][int(index[:-1])] if index else node[key]
     return node
-
-
-def toml_value(value) -> str:
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(toml_value(v) for v in value) + "]"
-    if isinstance(value, bool):
-        return str(value).lower()
-    return repr(float(value))
-
-
-def toml_text(raw: dict, tables: tuple[str, ...], arrays: tuple[str, ...] = ()) -> str:
-    """TOML with the given tables (in order) and arrays of tables (``[[name]]``)."""
-    lines = []
-    for name in tables:
-        if name in raw:
-            lines.append(f"[{name}]")
-            lines += [f"{key} = {toml_value(value)}" for key, value in raw[name].items()]
-    for name in arrays:
-        for item in raw.get(name, []):
-            lines.append(f"[[{name}]]")
-            lines += [f"{key} = {toml_value(value)}" for key, value in item.items()]
-    return "\n".join(lines) + "\n"

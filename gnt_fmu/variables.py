@@ -80,8 +80,27 @@ _FIXED_OUTPUTS = (
 )
 
 
-def output_variables(n_segments: int) -> dict[str, Variable]:
-    """Outputs of a vehicle with ``n_segments`` = N + 1 bodies, in output order."""
+_SLIP_OUTPUTS = (
+    Variable("P_slip", "W", "power dissipated by longitudinal tyre slip (LuGre), all wheels", depends_on=INPUT_NAMES),
+    Variable("E_slip", "J", "energy dissipated by tyre slip"),
+    Variable("E_bristle", "J", "energy stored in the LuGre bristles (integral of F_n sigma0 z dz/dt)"),
+)
+
+
+def _slip_wheel_outputs(i: int) -> list[Variable]:
+    what = "tractor" if i == 0 else f"trailer {i}"
+    out = []
+    for side, name in (("r", "right"), ("l", "left")):
+        out += [Variable(f"omega_{side}{i}", "rad/s", f"{name} {what} wheel spin rate"),
+                Variable(f"v_slip_{side}{i}", "m/s", f"{name} {what} wheel slip velocity r*omega - v_wheel"),
+                Variable(f"slip_{side}{i}", "1", f"{name} {what} wheel slip ratio v_slip / max(|r omega|, |v|)"),
+                Variable(f"F_tyre_{side}{i}", "N", f"{name} {what} wheel LuGre tyre force (forward positive)")]
+    return out
+
+
+def output_variables(n_segments: int, slip: bool = False) -> dict[str, Variable]:
+    """Outputs of a vehicle with ``n_segments`` = N + 1 bodies, in output order
+    (``slip``: the LuGre model's extra outputs, :mod:`gnt_fmu.slip`)."""
     table = {}
     for i in range(n_segments):
         what = "tractor" if i == 0 else f"trailer {i}"
@@ -90,7 +109,14 @@ def output_variables(n_segments: int) -> dict[str, Variable]:
         table[f"psi{i}"] = Variable(f"psi{i}", "rad", f"heading of the {what}")
     for i in range(1, n_segments):
         table[f"beta{i}"] = Variable(f"beta{i}", "rad", f"joint angle psi{i - 1} - psi{i}")
-    table.update((v.name, v) for v in _FIXED_OUTPUTS)
+    for v in _FIXED_OUTPUTS:
+        if slip and v.name == "eta":
+            table["P_slip"] = _SLIP_OUTPUTS[0]
+        table[v.name] = v
+    if slip:
+        table.update((v.name, v) for v in _SLIP_OUTPUTS[1:])
+        for i in range(n_segments):
+            table.update((v.name, v) for v in _slip_wheel_outputs(i) if v.name not in table)
     return table
 
 
@@ -107,7 +133,14 @@ _SEGMENT_PARAMETERS = (
 )
 
 
-def parameter_variables(n_segments: int) -> list[Variable]:
+_LUGRE_PARAMETERS = (
+    ("mu_s", "1", "static (peak) friction coefficient"), ("mu_c", "1", "Coulomb (sliding) friction coefficient"),
+    ("v_s_m_s", "m/s", "Stribeck velocity"), ("sigma0_per_m", "1/m", "bristle stiffness"),
+    ("sigma1_s_per_m", "s/m", "bristle damping"), ("sigma2_s_per_m", "s/m", "viscous slip friction"),
+)
+
+
+def parameter_variables(n_segments: int, slip: bool = False) -> list[Variable]:
     """Tunable-at-initialization parameters (masses, inertias, friction, drag, terrain,
     initial state, numerics); the number of trailers and the hitch geometry
     (L, Lh) and a height map are structural and fixed at build time."""
@@ -131,14 +164,17 @@ def parameter_variables(n_segments: int) -> list[Variable]:
                Variable("model.v_eps_roll", "m/s", "width of the smooth sign of rolling resistance", min=0.0),
                Variable("model.omega_eps_brake", "rad/s", "width of the smooth sign of the brakes", min=0.0),
                Variable("model.v_eps_drag", "m/s", "epsilon of eq. 4.62 in the drag speed", min=0.0)]
-    params += [Variable("integrator.rtol", "1", "relative tolerance of the DOP853 integration "
-                        "(the master's tolerance is used when it is tighter)", min=0.0, max=1.0),
-               Variable("integrator.atol", "1", "absolute tolerance of the DOP853 integration", min=0.0)]
+    if slip:
+        params += [Variable(f"terrain.lugre.{key}", unit, f"LuGre {text} outside every terrain area", min=0.0)
+                   for key, unit, text in _LUGRE_PARAMETERS]
+    params += [Variable("integrator.rtol", "1", "relative tolerance of the integration (DOP853; LSODA for "
+                        "the LuGre model; the master's tolerance is used when it is tighter)", min=0.0, max=1.0),
+               Variable("integrator.atol", "1", "absolute tolerance of the integration", min=0.0)]
     return params
 
 
-def units_of(n_segments: int) -> dict[str, str]:
+def units_of(n_segments: int, slip: bool = False) -> dict[str, str]:
     """Unit of every input and output by name."""
     units = {v.name: v.unit for v in INPUTS}
-    units.update((name, v.unit) for name, v in output_variables(n_segments).items())
+    units.update((name, v.unit) for name, v in output_variables(n_segments, slip).items())
     return units

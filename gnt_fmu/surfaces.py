@@ -1,0 +1,89 @@
+"""Terrain surfaces: rolling resistance and LuGre tyre-friction parameters (presets with sources).
+
+The presets live in ``presets/surfaces.toml`` (pavement, packed and loose
+gravel, clay, grass, sand, and the dissertation's Table 6.2), each with the
+source or the reasoning behind its numbers. A vehicle file names a surface
+for the ground outside every area (``terrain.surface``) and for each area
+(``[[terrain.areas]] type``); explicit keys override a preset's values.
+"""
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+
+from .validation import fmt, number
+
+PRESETS_FILE = Path(__file__).with_name("presets") / "surfaces.toml"
+
+# file key -> (field, rule)
+LUGRE_KEYS = {"mu_s": ("mu_s", "> 0"), "mu_c": ("mu_c", "> 0"), "v_s_m_s": ("v_s", "> 0"),
+              "sigma0_per_m": ("sigma0", "> 0"), "sigma1_s_per_m": ("sigma1", ">= 0"),
+              "sigma2_s_per_m": ("sigma2", ">= 0")}
+
+
+@dataclass(frozen=True)
+class LuGre:
+    """Load-normalized LuGre parameters (notes, point 6); SI units in the field comments."""
+
+    mu_s: float = 0.9           # 1, static (peak) friction coefficient
+    mu_c: float = 0.75          # 1, Coulomb (sliding) friction coefficient
+    v_s: float = 1.0            # m/s, Stribeck velocity
+    sigma0: float = 40.0        # 1/m, bristle stiffness
+    sigma1: float = 4.9         # s/m, bristle damping
+    sigma2: float = 0.0018      # s/m, viscous slip friction
+
+    def as_tuple(self) -> tuple:
+        return tuple(getattr(self, f.name) for f in fields(self))
+
+
+@dataclass(frozen=True)
+class Surface:
+    name: str
+    mu_rr: float                # 1, rolling-resistance coefficient
+    lugre: LuGre
+    description: str = ""
+
+
+def _read_presets() -> dict[str, Surface]:
+    raw = tomllib.loads(PRESETS_FILE.read_text())
+    out = {}
+    for name, table in raw.items():
+        lugre = LuGre(**{LUGRE_KEYS[k][0]: float(v) for k, v in table.items() if k in LUGRE_KEYS})
+        out[name] = Surface(name, float(table["mu_rr"]), lugre, table.get("description", ""))
+    return out
+
+
+PRESETS = _read_presets()
+
+
+def lugre_overrides(problems: list[str], path: str, table, base: LuGre) -> LuGre:
+    """``base`` with the LuGre keys given in ``table`` (validated; unknown keys reported)."""
+    if table is None:
+        return base
+    if not isinstance(table, dict):
+        problems.append(f"{path} = {fmt(table)}: must be a table of LuGre parameters "
+                        f"({', '.join(LUGRE_KEYS)})")
+        return base
+    values = {}
+    for key, value in table.items():
+        if key not in LUGRE_KEYS:
+            problems.append(f"{path}.{key}: unknown key (allowed: {', '.join(LUGRE_KEYS)})")
+            continue
+        field, rule = LUGRE_KEYS[key]
+        checked = number(problems, f"{path}.{key}", value, rule)
+        if checked is not None:
+            values[field] = checked
+    result = replace(base, **values)
+    if result.mu_c > result.mu_s:
+        problems.append(f"{path}: mu_c = {result.mu_c:g} > mu_s = {result.mu_s:g}: the sliding friction "
+                        "must not exceed the static friction")
+    return result
+
+
+def surface_named(problems: list[str], path: str, name) -> Surface | None:
+    """The preset called ``name``, or None (with a problem) if there is none."""
+    if isinstance(name, str) and name in PRESETS:
+        return PRESETS[name]
+    problems.append(f"{path} = {fmt(name)}: not a surface preset (available: {', '.join(PRESETS)})")
+    return None
