@@ -63,6 +63,10 @@ def stage_packages(staging: Path, tag: str, packages) -> list[Path]:
     for name in packages:
         target = staging / f"{name}_{tag}"
         shutil.copytree(package_dir(name), target, ignore=shutil.ignore_patterns("__pycache__", "presets"))
+        surfaces = package_dir(name) / "presets" / "surfaces.toml"      # read at import (gnt_fmu.surfaces)
+        if surfaces.is_file():
+            (target / "presets").mkdir()
+            shutil.copy2(surfaces, target / "presets" / surfaces.name)
         for path in target.rglob("*.py"):
             path.write_text(pattern.sub(lambda m: f"{m.group(1)} {m.group(2)}_{tag}", path.read_text()))
         staged.append(target)

@@ -17,6 +17,9 @@ from scipy.integrate import solve_ivp
 from .model import check_inputs
 
 
+IMPLICIT_METHODS = ("Radau", "BDF", "LSODA")
+
+
 @dataclass(frozen=True)
 class Tolerances:
     """Integrator settings: scipy method name, relative and absolute tolerance."""
@@ -98,9 +101,12 @@ def advance(model, x0: np.ndarray, t0: float, t1: float, inputs: Callable[[float
         check_inputs(u, t)
         return model.rhs(t, x, u)
 
+    options = {}
+    if tolerances.method in IMPLICIT_METHODS and hasattr(model, "jacobian"):
+        options["jac"] = lambda t, x: model.jacobian(t, x, inputs(t))
     sol = solve_ivp(rhs, (t0, t1), x0, method=tolerances.method,
                     rtol=tolerances.rtol, atol=tolerances.atol, max_step=tolerances.max_step,
-                    t_eval=np.array([t1]) if t_eval is None else t_eval, events=events)
+                    t_eval=np.array([t1]) if t_eval is None else t_eval, events=events, **options)
     if sol.status == -1:
         t_fail = float(np.asarray(sol.t)[-1]) if len(sol.t) else t0
         raise RuntimeError(f"integration failed at t = {t_fail:.6g} s: {sol.message}")

@@ -53,6 +53,17 @@ def lugre_force(v_r: float, z: float, normal: float, mu_s, mu_c, v_s, sigma0, si
     return normal * (sigma0 * z + sigma1 * z_dot + sigma2 * v_r), z_dot, normal * sigma0 * z * z_dot
 
 
+def lugre_partials(v_r: float, z: float, normal: float, mu_s, mu_c, v_s, sigma0, sigma1, sigma2):
+    """(dF/dv_r, dF/dz, dzdot/dv_r, dzdot/dz) of :func:`lugre_force` [N s/m, N/m, 1, 1/s]."""
+    e = math.exp(-(v_r / v_s) ** 2)
+    g = mu_c + (mu_s - mu_c) * e
+    dg = -(mu_s - mu_c) * 2.0 * v_r / (v_s * v_s) * e
+    sign = 1.0 if v_r > 0 else (-1.0 if v_r < 0 else 0.0)
+    dzd_dv = 1.0 - sigma0 * z * (sign * g - abs(v_r) * dg) / (g * g)
+    dzd_dz = -sigma0 * abs(v_r) / g
+    return normal * (sigma1 * dzd_dv + sigma2), normal * (sigma0 + sigma1 * dzd_dz), dzd_dv, dzd_dz
+
+
 def slip_ratio(v_r: float, r_omega: float, v_wheel: float) -> float:
     """Slip ratio [1]: ``v_r / max(|r omega|, |v_wheel|)``; +1 spinning in place, -1 locked and sliding."""
     return v_r / max(abs(r_omega), abs(v_wheel), SLIP_RATIO_MIN_SPEED)
@@ -102,7 +113,8 @@ class SlipGNTModel(GNTModel):
         return x
 
     # --------------------------------------------------------------- physics
-    def evaluate(self, x, u):
+    def evaluate(self, x, u, details: bool = True):
+        """Everything at (x, u); ``details`` False skips the per-wheel output values (rhs)."""
         p, geo = self.params, self.geometry
         xs = x.tolist() if isinstance(x, np.ndarray) else [float(v) for v in x]
         tau_r, tau_l, brake_r_cmd, brake_l_cmd, slope_x, slope_y = (
@@ -136,7 +148,8 @@ class SlipGNTModel(GNTModel):
                 p_contact += force * v_r
                 p_bristle += pb
                 pair.append(force)
-                wheels.append((v_r, slip_ratio(v_r, r_omega, v_wheels[side]), force))
+                if details:
+                    wheels.append((v_r, slip_ratio(v_r, r_omega, v_wheels[side]), force))
             tyre.append((b * (pair[0] - pair[1]), pair[0] + pair[1]))
         eq = dynamics.reduced_equations(p, tw, grads, self.terrain_types.wheel_coefficients(pts), applied=tyre)
         (c1, c2), (g1, g2), (q1, q2) = eq.Cbar, eq.Gbar, eq.Qbar
@@ -153,7 +166,7 @@ class SlipGNTModel(GNTModel):
                               powers=powers, spin_dot=spin_dot, z_dot=z_dot, wheels=wheels)
 
     def rhs(self, t, x, u) -> np.ndarray:
-        ev = self.evaluate(x, u)
+        ev = self.evaluate(x, u, details=False)
         tw, pw = ev.twists, ev.powers
         spins = x[self.i_spin]
         angles = []                          # eq. 4.32 order: segment N first, right, left
@@ -162,6 +175,59 @@ class SlipGNTModel(GNTModel):
         return np.array([tw.v[0] * tw.cos[0], tw.v[0] * tw.sin[0], *tw.w, *angles, *ev.nu_dot, *ev.spin_dot,
                          *ev.z_dot, pw["P_mech"], pw["P_regen"], pw["P_drag"], pw["P_roll"], pw["P_brake"],
                          pw["P_grav"], pw["P_slip"], pw["P_bristle"]])
+
+    def jacobian(self, t, x, u) -> np.ndarray:
+        """The stiff part of d rhs / d x, for the implicit integrators' Newton iterations.
+
+        Exact for the wheel-spin and bristle rows (each wheel's tyre force
+        against its spin, bristle and the body speeds ``nu``) and for the
+        coupling of the tyre forces into ``nu_dot``; the slow terms (pose,
+        gravity, rolling resistance, drag, inertia changes) are left out, which
+        costs Newton iterations, not accuracy (the error control uses the rhs).
+        """
+        p, geo = self.params, self.geometry
+        xs = x.tolist()
+        psi, nu = xs[self.i_psi], xs[self.i_nu]
+        spins, zs = xs[self.i_spin], xs[self.i_z]
+        tw = kinematics.chain_twists(geo, psi, nu)
+        pts = kinematics.chain_points(geo, xs[0], xs[1], tw.cos, tw.sin)
+        grads = self.height.segment_gradients(pts, (float(u[4]), float(u[5])))
+        lugre = self.terrain_types.wheel_lugre(pts)
+        jac = np.zeros((self.n_states, self.n_states))
+        i_nu, i_spin, i_z = self.i_nu.start, self.i_spin.start, self.i_z.start
+        eq = dynamics.reduced_equations(p, tw, grads, self.terrain_types.wheel_coefficients(pts))
+        m_inv = np.linalg.inv(eq.Mbar)
+        dnu_dot_dnu = np.zeros((2, 2))
+        for i in range(self.n_segments):
+            b, r, half_load = geo.b[i], geo.r[i], p.half_axle_loads[i]
+            k_w, k_v = (tw.k11[i], tw.k12[i]), (tw.k21[i], tw.k22[i])
+            for side, sign in ((0, 1.0), (1, -1.0)):
+                k = 2 * i + side
+                v_wheel = tw.v[i] + sign * b * tw.w[i]
+                dv_wheel = np.array([k_v[0] + sign * b * k_w[0], k_v[1] + sign * b * k_w[1]])   # d v_wheel / d nu
+                v_r = r * spins[k] - v_wheel
+                dF_dv, dF_dz, dzd_dv, dzd_dz = lugre_partials(v_r, zs[k], half_load * grads[i][3 + side],
+                                                              *lugre[i][side])
+                inv_i = 1.0 / self.spin_inertia[i]
+                row_s, row_z = i_spin + k, i_z + k
+                jac[row_s, i_spin + k] = -r * r * dF_dv * inv_i
+                jac[row_s, i_z + k] = -r * dF_dz * inv_i
+                jac[row_s, i_nu:i_nu + 2] = r * dF_dv * inv_i * dv_wheel
+                jac[row_z, i_spin + k] = dzd_dv * r
+                jac[row_z, i_z + k] = dzd_dz
+                jac[row_z, i_nu:i_nu + 2] = -dzd_dv * dv_wheel
+                # tyre force into nu_dot: Mbar^-1 K_i^T (sign b, 1) dF
+                direction = m_inv @ np.array([sign * b * k_w[0] + k_v[0], sign * b * k_w[1] + k_v[1]])
+                jac[i_nu:i_nu + 2, i_spin + k] = direction * dF_dv * r
+                jac[i_nu:i_nu + 2, i_z + k] = direction * dF_dz
+                dnu_dot_dnu -= np.outer(direction, dv_wheel) * dF_dv
+        eps = p.omega_eps_brake
+        for k, brake in ((0, float(u[2])), (1, float(u[3]))):
+            ratio = spins[k] / eps
+            if brake and abs(ratio) < 20.0:          # d/domega of -brake tanh(omega/eps); ~0 beyond
+                jac[i_spin + k, i_spin + k] -= brake / (eps * math.cosh(ratio) ** 2) / self.spin_inertia[0]
+        jac[i_nu:i_nu + 2, i_nu:i_nu + 2] = dnu_dot_dnu
+        return jac
 
     # --------------------------------------------------------------- energies
     def kinetic_energy(self, x) -> float:
