@@ -3,7 +3,8 @@
 ``energy_closure_rel_error``: energy drawn from the battery minus (work against
 drag, rolling resistance and gravity + change of kinetic energy + every
 electrical and mechanical loss + friction-brake heat + stored electrical
-energy), relative to the energy drawn. Gravity and kinetic energy come from
+energy; with the LuGre vehicle also tyre-slip losses, ``loss_slip_J``, and the
+bristles' stored energy), relative to the energy drawn. Gravity and kinetic energy come from
 the vehicle, the electrical side from the powertrain; what is left is the
 co-simulation's coupling error.
 """
@@ -23,7 +24,11 @@ def summarize(final: dict, initial: dict) -> dict:
     d_ke = final["gnt.KE"] - initial.get("gnt.KE", 0.0)
     d_pe = final["gnt.PE"] - initial.get("gnt.PE", 0.0)
     losses = {key: final[column] for key, column in LOSSES.items()}
-    accounted = sum(losses.values()) + d_ke + d_pe + final["powertrain.E_stored"]
+    stored = final["powertrain.E_stored"]
+    if "gnt.E_slip" in final:                     # the LuGre vehicle: tyre slip, bristle energy
+        losses["loss_slip_J"] = final["gnt.E_slip"]
+        stored += final["gnt.E_bristle"]
+    accounted = sum(losses.values()) + d_ke + d_pe + stored
     out = {
         "E_batt_J": e_batt,
         "E_regen_batt_J": final["powertrain.E_regen_batt"],

@@ -99,7 +99,11 @@ def _set(problems: list, raw: dict, kind: str, path: str, value, must_exist: boo
     from gnt_fmu.validation import get_key_path
 
     try:
-        if must_exist:
+        if "[" not in path:       # tables and keys may be new: loading the variant rejects unknown keys
+            node = raw
+            for part in path.split(".")[:-1]:
+                node = node.setdefault(part, {})
+        elif must_exist:
             get_key_path(raw, path)
         set_key_path(raw, path, value)
     except (KeyError, IndexError, ValueError, TypeError):
