@@ -16,6 +16,8 @@
    the same interval, in the same run. Constant torques, so that the FMU's
    integrator runs on across communication points as the direct one does; one
    more line shows inputs that change at every step.
+5. The same G3T scenario with LuGre slip against pure rolling: wall time and
+   final-position error at several tolerances (compare equal errors).
 
 Run:  python examples/benchmark.py  [--quick] [--skip-symbolic]
 Machines here are shared and noisy: compare ratios from one run. Integration
@@ -141,6 +143,7 @@ def main(argv=None):
     if not args.skip_symbolic:
         symbolic_section(tol)
     fmu_section()
+    lugre_section()
 
 
 def symbolic_section(tol):
@@ -224,6 +227,33 @@ def fmu_section():
         changing = lambda t: (2.0 + 0.4 * math.sin(0.5 * t), 2.0 - 0.4 * math.sin(0.5 * t))  # noqa: E731
         wall, _ = fmu_run(fmu_path, 0.01, changing)
         print(f"   inputs changing at every 10 ms step (the integrator restarts at each): FMU {wall:.3f} s")
+
+
+def lugre_section():
+    """The same 60 s G3T with LuGre slip on pavement against pure rolling, at equal accuracy."""
+    from dataclasses import replace
+
+    from gnt_fmu.config import vehicle_to_dict
+    from gnt_fmu.slip import SlipGNTModel
+
+    print(f"\n5. {T_END:g} s G3T with LuGre slip (pavement preset, friction_model = lugre) against pure rolling; "
+          "error = final position against a tight reference of the same model")
+    vehicle = scenario_vehicle(3)
+    raw = vehicle_to_dict(vehicle)
+    raw["model"]["friction_model"] = "lugre"
+    raw["terrain"].pop("lugre")
+    raw["terrain"]["surface"] = "pavement"
+    models = {"rolling": (GNTModel(vehicle), "DOP853", Tolerances(rtol=1e-12, atol=1e-13), (1e-4, 1e-5, 1e-6, 1e-8)),
+              "lugre": (SlipGNTModel(vehicle_from_dict(raw)), "LSODA",
+                        Tolerances(rtol=1e-11, atol=1e-12, method="LSODA"), (1e-7, 1e-8, 1e-9))}
+    print(f"   {'model':8} {'method':6} {'rtol':>6} {'wall [s]':>8} {'RHS calls':>9} {'position error [m]':>18}")
+    for name, (model, method, ref_tol, rtols) in models.items():
+        ref = advance(model, model.initial_state(), 0.0, T_END, inputs, ref_tol).x[-1]
+        for rtol in rtols:
+            tol = replace(ref_tol, rtol=rtol, atol=rtol / 10)
+            wall, seg = best_of(3, lambda: advance(model, model.initial_state(), 0.0, T_END, inputs, tol))
+            error = math.hypot(seg.x[-1][0] - ref[0], seg.x[-1][1] - ref[1])
+            print(f"   {name:8} {method:6} {rtol:6.0e} {wall:8.3f} {seg.n_rhs:9d} {error:18.1e}")
 
 
 if __name__ == "__main__":

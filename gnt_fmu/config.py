@@ -26,10 +26,15 @@ environment.rho_air kg/m3  air density
 terrain.mu_rr      1       rolling-resistance coefficient (number or per segment)
 terrain.slope      1       constant gradient [dh/dx, dh/dy]
 terrain.heightmap  -       CSV file of a gridded height field [m] (see terrain.py)
+terrain.surface    -       surface preset outside every area (gnt_fmu/surfaces.py)
+terrain.lugre.*    various LuGre values outside every area (mu_s, mu_c, v_s_m_s,
+                           sigma0_per_m, sigma1_s_per_m, sigma2_s_per_m)
+terrain.areas      -       [[terrain.areas]]: type, x, y [m], mu_rr, lugre
 initial.x, y       m       tractor axle midpoint
 initial.psi        rad     headings of segments 0..N (or psi0 + beta[1..N])
 initial.omega_r0   rad/s   right tractor wheel spin rate (l: left)
-model.*            -       numerical regularisations and the jackknife limit
+model.*            -       numerical regularisations, the jackknife limit and
+                           friction_model ("rolling" or "lugre")
 =================  ======  ====================================================
 
 Validation collects every problem and raises one :class:`ConfigError` whose

@@ -91,3 +91,19 @@ def test_default_scenario_end_to_end(tmp_path):
     assert max(s["E_lost_regen_limits_J"].values()) > 0.0          # a regeneration limit acted
     assert sorted(p.name for p in (tmp_path / "out").glob("*.png")) == [
         "battery.png", "losses.png", "path.png", "power.png", "speed.png", "summary.png", "torques_speeds.png"]
+
+
+def test_default_field_with_lugre_slip_closes_the_energy_balance(tmp_path):
+    """The default scenario's first 15 s with friction_model = "lugre": the GNT FMU with slip in the
+    loop; the tyre-slip loss enters the system energy closure."""
+    from cosim.scenario import SCENARIO_DIR
+
+    path = write_variant(SCENARIO_DIR / "default.toml",
+                         {"vehicle.model.friction_model": "lugre", "simulation.t_end_s": 15.0}, tmp_path / "v")
+    result = run_scenario(load_scenario(path), tmp_path / "out", progress=False, plots=False)
+    assert result.result.completed, result.result.message
+    s = result.summary
+    assert s["loss_slip_J"] > 0.0
+    assert abs(s["energy_closure_rel_error"]) < 1e-3
+    r = read_csv(result.results_csv)
+    assert np.abs(r["gnt.slip_r0"][r["gnt.v0"] > 0.5]).max() < 0.05        # ample adhesion on pavement
