@@ -155,8 +155,12 @@ class Progress:
 
 def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = True,
         step: float | None = None, coupling: str | None = None, iterations: int = 0,
-        iteration_tol: float = 1e-6) -> RunResult:
+        iteration_tol: float = 1e-6, parameters: dict | None = None) -> RunResult:
     """Run the co-simulation; the results file is written as it goes.
+
+    ``parameters``: per FMU name, parameter values to set in initialization
+    mode (``{"powertrain": {"battery.capacity_Ah": 5.0}}``), so that FMUs
+    built once serve many designs of the same structure.
 
     ``iterations`` > 0 (Gauss-Seidel only): repeat each step, after restoring
     every FMU's state (``fmi2GetFMUstate`` / ``fmi2SetFMUstate``), with the
@@ -177,6 +181,9 @@ def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = Tru
         for comp in components.values():
             _call(comp, t, "fmi2SetupExperiment", comp.fmu.setupExperiment, startTime=0.0, stopTime=scenario.t_end)
             _call(comp, t, "fmi2EnterInitializationMode", comp.fmu.enterInitializationMode)
+        for name, values in (parameters or {}).items():
+            if values:
+                _call(components[name], t, "fmi2SetReal (parameters)", components[name].set_reals, values)
         outputs = {name: _call(c, t, "fmi2GetReal", c.outputs) for name, c in components.items()}
         for name in ORDER:           # initial exchange in causal order
             _exchange(components, outputs, name)

@@ -8,7 +8,12 @@ A change is ``"<part>.<key path>" = value`` with part one of ``files``,
     {"files.vehicle": "G3T", "vehicle.terrain.slope": [0.01746, 0.0],
      "powertrain.battery.capacity_Ah": 5.0, "simulation.t_end_s": 10.0}
 
-``files.*`` changes apply first (they swap a whole file), then the key changes.
+Two derived vehicle keys: ``vehicle.trailers`` (number of trailers: the chain
+is cut, or its last trailer repeated, with the initial headings to match) and
+``vehicle.payload_kg`` (added to the body mass ``m`` of every trailer).
+
+``files.*`` changes apply first (they swap a whole file), then the derived
+keys, then the key changes.
 The variant's files go to one directory (``scenario.toml`` plus the changed
 files), with relative file references inside them made absolute, so the
 variant runs from anywhere and can be opened and rerun by hand.
@@ -78,6 +83,8 @@ def write_variant(scenario_path: str | Path, changes: dict, out_dir: str | Path)
         source = _file_of(kind, str(files.get(kind, "")), base)
         raw = read_toml(source, kind)
         _absolute_references(kind, raw, source.parent)
+        if kind == "vehicle":
+            _derived_vehicle_keys(problems, raw, by_part[kind])
         for path, value in by_part[kind].items():
             _set(problems, raw, kind, path, value)
         target = out / f"{kind}.toml"
@@ -108,3 +115,35 @@ def _set(problems: list, raw: dict, kind: str, path: str, value, must_exist: boo
         set_key_path(raw, path, value)
     except (KeyError, IndexError, ValueError, TypeError):
         problems.append(f"{kind}.{path} = {fmt(value)}: no such key in the {kind} file")
+
+
+DERIVED_VEHICLE_KEYS = ("trailers", "payload_kg")
+
+
+def _derived_vehicle_keys(problems: list, raw: dict, changes: dict) -> None:
+    """Apply (and remove from ``changes``) ``trailers`` and ``payload_kg``."""
+    segments = raw.get("segment", [])
+    if "trailers" in changes:
+        n = changes.pop("trailers")
+        if not isinstance(n, int) or isinstance(n, bool) or n < 0 or (n > 0 and len(segments) < 2):
+            problems.append(f"vehicle.trailers = {fmt(n)}: must be a whole number >= 0 (and > 0 only for a "
+                            "vehicle file with at least one trailer to repeat)")
+        else:
+            segments = [dict(seg) for seg in segments[:n + 1]]
+            while len(segments) < n + 1:
+                segments.append(dict(segments[-1]))
+            raw["segment"] = segments
+            initial = raw.setdefault("initial", {})
+            if isinstance(initial.get("psi"), list):
+                psi = initial["psi"][:n + 1]
+                initial["psi"] = psi + [psi[-1]] * (n + 1 - len(psi))
+            if isinstance(raw.get("terrain", {}).get("mu_rr"), list):
+                mu = raw["terrain"]["mu_rr"][:n + 1]
+                raw["terrain"]["mu_rr"] = mu + [mu[-1]] * (n + 1 - len(mu))
+    if "payload_kg" in changes:
+        payload = changes.pop("payload_kg")
+        if not isinstance(payload, (int, float)) or isinstance(payload, bool) or payload < 0:
+            problems.append(f"vehicle.payload_kg = {fmt(payload)}: must be a number >= 0 (kg per trailer)")
+        else:
+            for seg in raw.get("segment", [])[1:]:
+                seg["m"] = float(seg["m"]) + float(payload)
