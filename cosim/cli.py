@@ -1,8 +1,9 @@
 """``gnt-cosim``: run a co-simulation scenario.
 
-Usage (this form is a contract)::
+Usage (these forms are a contract)::
 
     gnt-cosim run [SCENARIO.toml] -o DIR      # without a scenario: the default scenario
+    gnt-cosim sweep STUDY.toml -o DIR [--scheduler ADDRESS] [--workers N]
 
 Writes ``DIR/results.csv`` (every output of every FMU as ``fmu.output`` columns,
 written as it goes), ``DIR/summary.json``, PNG plots, ``DIR/fmus/`` and
@@ -28,8 +29,18 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--iterations", type=int, default=None, help="iterate each step with state rollback")
     run.add_argument("--no-plots", action="store_true")
     run.add_argument("--quiet", action="store_true")
+    sweep = sub.add_parser("sweep", help="run (or resume) a sizing study")
+    sweep.add_argument("study", help="study TOML")
+    sweep.add_argument("-o", "--output", required=True, metavar="DIR")
+    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="Dask scheduler address (tcp://host:8786); default: local processes")
+    sweep.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    sweep.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
     from gnt_fmu.validation import ConfigError
+
+    if args.command == "sweep":
+        return _sweep(args)
 
     from .run import run_scenario
     from .scenario import load_scenario
@@ -50,6 +61,23 @@ def main(argv: list[str] | None = None) -> int:
         print(f"distance {summary['distance_m']:.1f} m, E_batt {summary['E_batt_J']:.0f} J, "
               f"E_regen_batt {summary['E_regen_batt_J']:.0f} J, {summary['Wh_per_km']:.2f} Wh/km, "
               f"energy closure {summary['energy_closure_rel_error']:.2e}; wrote {out}", file=sys.stderr)
+    return 0
+
+
+def _sweep(args) -> int:
+    from gnt_fmu.validation import ConfigError
+
+    from .sweep import run_study
+
+    try:
+        run = run_study(args.study, args.output, workers=args.workers, scheduler=args.scheduler,
+                        progress=not args.quiet)
+    except ConfigError as exc:
+        print(f"gnt-cosim: error: {exc}", file=sys.stderr)
+        return 2
+    ok = sum(r["status"] == "ok" for r in run.rows)
+    print(f"study: {len(run.rows)} points in the store ({ok} ok), {run.ran} run now, {run.skipped} skipped "
+          f"(done before), {run.invalid} invalid; {run.wall_time_s:.0f} s; wrote {args.output}", file=sys.stderr)
     return 0
 
 

@@ -1,0 +1,315 @@
+"""Sizing studies: run every point of a study, locally on all cores or on a Dask cluster.
+
+Data flow: study TOML (:mod:`cosim.study`) -> one scenario variant per point
+(validated: an invalid point is recorded with its key, value and rule, the
+rest still runs) -> FMUs built once per *structure* (the files with every FMU
+parameter taken out: points that differ only in parameters share FMUs and set
+their values at initialization) -> co-simulations (processes: pythonfmu keeps
+one interpreter per process) -> KPIs (:mod:`cosim.kpis`) -> a SQLite store,
+one row per point as it arrives -> ``points.csv``, plots and ``report.md``
+(:mod:`cosim.study_report`).
+
+Layout of the output directory::
+
+    results.sqlite            the store (table points: id, status, error, changes, kpis, wall_time_s)
+    points.csv                every point with its factors and KPIs
+    points/<id>/              the point's variant files and results.csv
+    fmus/<kind>/<structure>/  the FMUs of each structure
+    *.png, report.md
+
+Rerunning a study skips the points already in the store (finished, failed or
+invalid); a failing point is recorded with its error and does not stop the
+study.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import sqlite3
+import sys
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from gnt_fmu.validation import ConfigError, get_key_path, read_toml, set_key_path
+
+from .study import Study, load_study, point_id
+
+KINDS = ("vehicle", "powertrain", "driver")
+FMU_NAME = {"vehicle": "gnt", "powertrain": "powertrain", "driver": "driver"}
+
+
+@dataclass
+class PointJob:
+    """Everything a worker needs to run one point (plain data: it travels to other processes)."""
+
+    id: str
+    changes: dict
+    scenario: str                            # the variant's scenario file
+    out_dir: str
+    fmus: dict = field(default_factory=dict)        # FMU name -> path
+    parameters: dict = field(default_factory=dict)  # FMU name -> {parameter: value}
+    speed_tolerance: float = 0.15
+    soc_min: float | None = None
+
+
+# ------------------------------------------------------------------ structures
+def _canonical(kind: str, scenario) -> tuple[dict, list[str]]:
+    """(raw description, FMU parameter names) of one of the scenario's files."""
+    if kind == "vehicle":
+        from gnt_fmu.config import load_vehicle, vehicle_to_dict
+        from gnt_fmu.variables import parameter_variables
+
+        vehicle = load_vehicle(scenario.vehicle)
+        raw = vehicle_to_dict(vehicle)
+        names = [v.name for v in parameter_variables(len(vehicle.segments),
+                                                     vehicle.options.friction_model == "lugre")]
+    elif kind == "powertrain":
+        from powertrain.config import load_powertrain
+        from powertrain.variables import parameter_variables
+
+        raw = read_toml(Path(load_powertrain(scenario.powertrain).name), "powertrain")
+        names = [v.name for v in parameter_variables(raw)]
+    else:
+        from cosim.driver_fmu_slave import parameter_variables
+
+        raw = read_toml(Path(scenario.driver), "driver")
+        names = [v.name for v in parameter_variables()]
+    return raw, [n for n in names if not n.startswith("integrator.")]
+
+
+def split_structure(kind: str, scenario) -> tuple[str, dict]:
+    """(structure hash, parameter values) of one file: the hash ignores every FMU parameter."""
+    raw, names = _canonical(kind, scenario)
+    skeleton, values = copy.deepcopy(raw), {}
+    for name in names:
+        try:
+            value = get_key_path(raw, name)
+        except (KeyError, IndexError, TypeError, ValueError):
+            continue                         # a default the file does not set
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            values[name] = float(value)
+            set_key_path(skeleton, name, None)
+    digest = hashlib.sha256(json.dumps(skeleton, sort_keys=True, default=str).encode()).hexdigest()[:12]
+    return digest, values
+
+
+def _build(kind: str, scenario, target: Path) -> Path:
+    from gnt_fmu_build.driver_fmu import build_driver
+    from gnt_fmu_build.gnt_vehicle import build_gnt_vehicle
+    from gnt_fmu_build.powertrain_fmu import build_powertrain
+
+    source = {"vehicle": scenario.vehicle, "powertrain": scenario.powertrain, "driver": scenario.driver}[kind]
+    builder = {"vehicle": build_gnt_vehicle, "powertrain": build_powertrain, "driver": build_driver}[kind]
+    return builder(source, target)
+
+
+# ------------------------------------------------------------------ preparing
+def prepare(study: Study, out_dir: Path, log=print) -> tuple[list[PointJob], list[dict]]:
+    """Variant files, validation and FMU builds; returns (jobs to run, rows of invalid points)."""
+    from cosim.scenario import load_scenario
+    from cosim.variants import write_variant
+
+    jobs, invalid, built = [], [], {}
+    for changes in study.design_points():
+        pid = point_id(changes)
+        point_dir = out_dir / "points" / pid
+        try:
+            scenario = load_scenario(write_variant(study.base, changes, point_dir))
+            split = {kind: split_structure(kind, scenario) for kind in KINDS}
+        except ConfigError as exc:
+            invalid.append({"id": pid, "changes": changes, "status": "invalid", "error": str(exc)})
+            continue
+        fmus = {}
+        for kind, (digest, _) in split.items():
+            key = (kind, digest)
+            if key not in built:
+                log(f"building {FMU_NAME[kind]} FMU for structure {digest}")
+                built[key] = str(_build(kind, scenario, out_dir / "fmus" / kind / digest))
+            fmus[FMU_NAME[kind]] = built[key]
+        jobs.append(PointJob(id=pid, changes=changes, scenario=str(point_dir / "scenario.toml"),
+                             out_dir=str(point_dir), fmus=fmus,
+                             parameters={FMU_NAME[k]: values for k, (_, values) in split.items()},
+                             speed_tolerance=study.speed_rms_error, soc_min=study.soc_min))
+    return jobs, invalid
+
+
+# ------------------------------------------------------------------ one point
+def run_point(job: PointJob) -> dict:
+    """Co-simulate one point; never raises: a failure is a row with status 'failed' and its error."""
+    start = time.perf_counter()
+    row = {"id": job.id, "changes": job.changes, "status": "failed", "error": "", "kpis": {}}
+    try:
+        from cosim import master
+        from cosim.kpis import compute_kpis
+        from cosim.scenario import load_scenario
+        from cosim.summary import summarize
+        from gnt_fmu.config import load_vehicle
+        from gnt_fmu.results import read_csv
+        from powertrain.config import load_powertrain
+
+        import os
+
+        scenario = load_scenario(job.scenario)
+        csv_path = Path(job.out_dir) / "results.csv"
+        # written under a name of this process, renamed when complete: a run on a worker that dies
+        # (and is rerun elsewhere) never leaves a partial results.csv
+        partial = csv_path.with_name(f"results.{os.getpid()}.partial.csv")
+        result = master.run(scenario, {k: Path(v) for k, v in job.fmus.items()}, partial, progress=False,
+                            parameters=job.parameters)
+        partial.replace(csv_path)
+        if not result.completed:
+            row["error"] = result.message
+        else:
+            summary = summarize(result.final, result.initial)
+            row["kpis"] = compute_kpis(read_csv(csv_path), summary, load_vehicle(scenario.vehicle),
+                                       load_powertrain(scenario.powertrain), job.speed_tolerance, job.soc_min)
+            row["status"] = "ok"
+    except Exception as exc:  # noqa: BLE001 - recorded, the study goes on
+        row["error"] = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"
+    row["wall_time_s"] = time.perf_counter() - start
+    return row
+
+
+# ------------------------------------------------------------------ the store
+class Store:
+    """SQLite store of the study: one row per point, written as results arrive."""
+
+    def __init__(self, path: Path):
+        self.db = sqlite3.connect(path)
+        self.db.execute("CREATE TABLE IF NOT EXISTS points (id TEXT PRIMARY KEY, status TEXT, error TEXT, "
+                        "changes TEXT, kpis TEXT, wall_time_s REAL, finished_at REAL)")
+        self.db.commit()
+
+    def finished(self) -> set[str]:
+        return {r[0] for r in self.db.execute("SELECT id FROM points")}
+
+    def add(self, row: dict) -> None:
+        self.db.execute("INSERT OR REPLACE INTO points VALUES (?, ?, ?, ?, ?, ?, ?)",
+                        (row["id"], row["status"], row.get("error", ""), json.dumps(row["changes"], sort_keys=True),
+                         json.dumps(row.get("kpis", {})), row.get("wall_time_s", 0.0), time.time()))
+        self.db.commit()
+
+    def rows(self) -> list[dict]:
+        out = []
+        for pid, status, error, changes, kpis, wall, _ in self.db.execute("SELECT * FROM points ORDER BY rowid"):
+            out.append({"id": pid, "status": status, "error": error, "changes": json.loads(changes),
+                        "kpis": json.loads(kpis), "wall_time_s": wall})
+        return out
+
+    def close(self) -> None:
+        self.db.close()
+
+
+# ------------------------------------------------------------------ execution
+class StudyProgress:
+    def __init__(self, total: int, enabled: bool):
+        self.total, self.enabled, self.start = total, enabled, time.perf_counter()
+        self.ok = self.failed = 0
+
+    def __call__(self, row: dict) -> None:
+        if row["status"] == "ok":
+            self.ok += 1
+        else:
+            self.failed += 1
+        if not self.enabled:
+            return
+        done = self.ok + self.failed
+        elapsed = time.perf_counter() - self.start
+        eta = elapsed / done * (self.total - done) if done else float("nan")
+        print(f"points {done}/{self.total}: {self.ok} ok, {self.failed} failed, {self.total - done} remaining, "
+              f"elapsed {elapsed:.0f} s, eta {eta:.0f} s", file=sys.stderr, flush=True)
+
+
+def _local_results(jobs, workers: int):
+    if workers <= 1:
+        for job in jobs:
+            yield run_point(job)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [pool.submit(run_point, job) for job in jobs]
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+        finally:
+            for future in futures:
+                future.cancel()
+
+
+def _dask_results(jobs, scheduler):
+    from distributed import Client, as_completed
+
+    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    try:
+        futures = [client.submit(run_point, job, key=f"point-{job.id}", pure=False, retries=2) for job in jobs]
+        for future in as_completed(futures):
+            try:
+                yield future.result()
+            except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker after the retries
+                job = next(j for j in jobs if f"point-{j.id}" == future.key)
+                yield {"id": job.id, "changes": job.changes, "status": "failed", "kpis": {},
+                       "error": f"{type(exc).__name__}: {exc}", "wall_time_s": 0.0}
+    finally:
+        if not isinstance(scheduler, Client):
+            client.close()
+
+
+@dataclass
+class StudyRun:
+    ran: int
+    skipped: int
+    invalid: int
+    rows: list
+    wall_time_s: float
+
+
+def run_study(study_path, out_dir, workers: int | None = None, scheduler=None, progress: bool = True,
+              report: bool = True, stop_after: int | None = None) -> StudyRun:
+    """Run (or resume) a study into ``out_dir``; ``scheduler``: a Dask address or Client, else local.
+
+    ``workers`` (local): processes, default all cores; 1 runs in this process.
+    ``stop_after`` stops after that many new points (as an interruption would).
+    """
+    import os
+
+    start = time.perf_counter()
+    study = load_study(study_path)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    store = Store(out / "results.sqlite")
+    try:
+        finished = store.finished()
+        log = (lambda m: print(m, file=sys.stderr, flush=True)) if progress else (lambda m: None)
+        jobs, invalid = prepare(study, out, log)
+        for row in invalid:
+            if row["id"] not in finished:
+                log(f"invalid point {row['id']}: {row['error']}")
+                store.add(row)
+        todo = [job for job in jobs if job.id not in finished]
+        skipped = len(jobs) - len(todo)
+        if skipped:
+            log(f"resuming: {skipped} point(s) already in the store are skipped")
+        show = StudyProgress(len(todo), progress)
+        ran = 0
+        results = (_dask_results(todo, scheduler) if scheduler is not None
+                   else _local_results(todo, workers or os.cpu_count() or 1))
+        for row in results:
+            store.add(row)
+            show(row)
+            ran += 1
+            if stop_after is not None and ran >= stop_after:
+                results.close()
+                break
+        rows = store.rows()
+    finally:
+        store.close()
+    if report:
+        from .study_report import write_report
+
+        write_report(study, rows, out)
+    return StudyRun(ran=ran, skipped=skipped, invalid=len(invalid), rows=rows, wall_time_s=time.perf_counter() - start)
