@@ -174,7 +174,7 @@ def write_report(study, rows, out_dir: Path, n_best: int = 5) -> Path:
     lines.append("| rank | id | " + " | ".join(factors) + " | " + " | ".join(cols) + " |")
     lines.append("|" + "---|" * (2 + len(factors) + len(cols)))
     for rank, r in enumerate(feasible, 1):
-        lines.append(f"| {rank} | {r['id']} | " + " | ".join(f"{r['changes'][f]}" for f in factors) + " | "
+        lines.append(f"| {rank} | {r['id']} | " + " | ".join(str(r['changes'].get(f, '(base)')) for f in factors) + " | "
                      + " | ".join(f"{r['kpis'][c]:.4g}" for c in cols) + " |")
     if ok:
         sens = sensitivities(ok, factors)

@@ -100,10 +100,7 @@ class SlipGNTModel(GNTModel):
     def initial_state(self, initial=None) -> np.ndarray:
         """Rolling start: every wheel spins at its rolling speed, the bristles are relaxed."""
         init = initial or self.vehicle.initial
-        x = np.zeros(self.n_states)
-        x[0:2] = (init.x, init.y)
-        x[self.i_psi] = init.psi
-        x[self.i_nu] = (init.omega_r0, init.omega_l0)
+        x = super().initial_state(init)
         tw = kinematics.chain_twists(self.geometry, list(init.psi), (init.omega_r0, init.omega_l0))
         spins = []
         for i in range(self.n_segments):

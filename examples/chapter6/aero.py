@@ -5,7 +5,7 @@ Prints the drag force at 5 s (text: about 2.8 N); writes aero.png (total against
 """
 import matplotlib.pyplot as plt
 
-from common import output_dir, run_case
+from common import output_dir, run_case, save
 
 
 def main():
@@ -24,9 +24,7 @@ def main():
     ax.set(xlabel="time [s]", ylabel="power [W]", title="Section 6.4: G2T, aerodynamic drag")
     ax.grid(alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "aero.png", dpi=120)
-    print(f"wrote {out}")
+    save(fig, out / "aero.png")
 
 
 if __name__ == "__main__":

@@ -39,3 +39,10 @@ def output_dir(argv=None, default: str = "out") -> Path:
     parser = argparse.ArgumentParser()
     parser.add_argument("-o", "--output", default=str(ROOT / default), help="output directory")
     return Path(parser.parse_args(argv).output)
+
+
+def save(fig, path: Path) -> None:
+    """Lay out, write the PNG and say where."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print(f"wrote {path.parent}")

@@ -6,7 +6,7 @@ Prints the stopping distance and the energies; writes downhill_braking.png (whee
 import matplotlib.pyplot as plt
 import numpy as np
 
-from common import output_dir, run_case
+from common import output_dir, run_case, save
 
 
 def main():
@@ -30,9 +30,7 @@ def main():
     ax.set(xlabel="time [s]", ylabel="power [W]", title="Section 6.3.2: downhill braking, G2T")
     ax.grid(alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "downhill_braking.png", dpi=120)
-    print(f"wrote {out}")
+    save(fig, out / "downhill_braking.png")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ import math
 
 import matplotlib.pyplot as plt
 
-from common import output_dir, run_case
+from common import output_dir, run_case, save
 
 SLOPE = math.tan(math.radians(1.0))
 WEIGHT = (16.0 + 2 * 0.5) * 9.81                     # one Table 6.1 segment [N]
@@ -33,9 +33,7 @@ def main():
         ax.legend()
     axes[0].set_ylabel("displacement x0 [m]")
     fig.suptitle("Section 6.3: 1 N m per wheel on tan(1 deg) uphill, flat and downhill")
-    fig.tight_layout()
-    fig.savefig(out / "slope.png", dpi=120)
-    print(f"wrote {out}")
+    save(fig, out / "slope.png")
 
 
 if __name__ == "__main__":

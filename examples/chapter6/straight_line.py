@@ -5,7 +5,7 @@ Writes each configuration's results and plots, and straight_line.png (speed, dis
 """
 import matplotlib.pyplot as plt
 
-from common import output_dir, run_case
+from common import output_dir, run_case, save
 
 R, MV = 0.095, 16.0 + 2 * 0.5 + 2 * 0.0023 / 0.095 ** 2     # forward inertia of one segment [kg]
 
@@ -32,9 +32,7 @@ def main():
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("Section 6.2: 0.1 N m per wheel; speed grows linearly (no steady state without resistance)")
-    fig.tight_layout()
-    fig.savefig(out / "straight_line.png", dpi=120)
-    print(f"wrote {out}")
+    save(fig, out / "straight_line.png")
 
 
 if __name__ == "__main__":
