@@ -251,7 +251,7 @@ def lugre_section():
         ref = advance(model, model.initial_state(), 0.0, T_END, inputs, ref_tol).x[-1]
         for rtol in rtols:
             tol = replace(ref_tol, rtol=rtol, atol=rtol / 10)
-            wall, seg = best_of(3, lambda: advance(model, model.initial_state(), 0.0, T_END, inputs, tol))
+            wall, seg = best_of(5, lambda: advance(model, model.initial_state(), 0.0, T_END, inputs, tol))
             error = math.hypot(seg.x[-1][0] - ref[0], seg.x[-1][1] - ref[1])
             print(f"   {name:8} {method:6} {rtol:6.0e} {wall:8.3f} {seg.n_rhs:9d} {error:18.1e}")
 

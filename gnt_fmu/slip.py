@@ -192,38 +192,48 @@ class SlipGNTModel(GNTModel):
         lugre = self.terrain_types.wheel_lugre(pts)
         jac = np.zeros((self.n_states, self.n_states))
         i_nu, i_spin, i_z = self.i_nu.start, self.i_spin.start, self.i_z.start
-        eq = dynamics.reduced_equations(p, tw, grads, self.terrain_types.wheel_coefficients(pts))
-        m_inv = np.linalg.inv(eq.Mbar)
-        dnu_dot_dnu = np.zeros((2, 2))
+        m11 = m12 = m22 = 0.0                       # Mbar (dynamics.reduced_equations, inertia part)
+        for i in range(self.n_segments):
+            mw, mv = p.Mw[i], p.Mv[i]
+            m11 += tw.k11[i] * mw * tw.k11[i] + tw.k21[i] * mv * tw.k21[i]
+            m12 += tw.k11[i] * mw * tw.k12[i] + tw.k21[i] * mv * tw.k22[i]
+            m22 += tw.k12[i] * mw * tw.k12[i] + tw.k22[i] * mv * tw.k22[i]
+        det = m11 * m22 - m12 * m12
+        inv11, inv12, inv22 = m22 / det, -m12 / det, m11 / det
+        n11 = n12 = n21 = n22 = 0.0                 # d nu_dot / d nu through the tyre forces
         for i in range(self.n_segments):
             b, r, half_load = geo.b[i], geo.r[i], p.half_axle_loads[i]
-            k_w, k_v = (tw.k11[i], tw.k12[i]), (tw.k21[i], tw.k22[i])
+            kw1, kw2, kv1, kv2 = tw.k11[i], tw.k12[i], tw.k21[i], tw.k22[i]
+            inv_i = 1.0 / self.spin_inertia[i]
             for side, sign in ((0, 1.0), (1, -1.0)):
                 k = 2 * i + side
-                v_wheel = tw.v[i] + sign * b * tw.w[i]
-                dv_wheel = np.array([k_v[0] + sign * b * k_w[0], k_v[1] + sign * b * k_w[1]])   # d v_wheel / d nu
-                v_r = r * spins[k] - v_wheel
+                d1, d2 = kv1 + sign * b * kw1, kv2 + sign * b * kw2           # d v_wheel / d nu
+                v_r = r * spins[k] - (tw.v[i] + sign * b * tw.w[i])
                 dF_dv, dF_dz, dzd_dv, dzd_dz = lugre_partials(v_r, zs[k], half_load * grads[i][3 + side],
                                                               *lugre[i][side])
-                inv_i = 1.0 / self.spin_inertia[i]
                 row_s, row_z = i_spin + k, i_z + k
-                jac[row_s, i_spin + k] = -r * r * dF_dv * inv_i
+                jac[row_s, row_s] = -r * r * dF_dv * inv_i
                 jac[row_s, i_z + k] = -r * dF_dz * inv_i
-                jac[row_s, i_nu:i_nu + 2] = r * dF_dv * inv_i * dv_wheel
-                jac[row_z, i_spin + k] = dzd_dv * r
-                jac[row_z, i_z + k] = dzd_dz
-                jac[row_z, i_nu:i_nu + 2] = -dzd_dv * dv_wheel
-                # tyre force into nu_dot: Mbar^-1 K_i^T (sign b, 1) dF
-                direction = m_inv @ np.array([sign * b * k_w[0] + k_v[0], sign * b * k_w[1] + k_v[1]])
-                jac[i_nu:i_nu + 2, i_spin + k] = direction * dF_dv * r
-                jac[i_nu:i_nu + 2, i_z + k] = direction * dF_dz
-                dnu_dot_dnu -= np.outer(direction, dv_wheel) * dF_dv
+                jac[row_s, i_nu] = r * dF_dv * inv_i * d1
+                jac[row_s, i_nu + 1] = r * dF_dv * inv_i * d2
+                jac[row_z, row_s] = dzd_dv * r
+                jac[row_z, row_z] = dzd_dz
+                jac[row_z, i_nu] = -dzd_dv * d1
+                jac[row_z, i_nu + 1] = -dzd_dv * d2
+                # the tyre force into nu_dot: Mbar^-1 K_i^T (sign b, 1) dF (the same vector as d v_wheel / d nu)
+                e1, e2 = inv11 * d1 + inv12 * d2, inv12 * d1 + inv22 * d2
+                jac[i_nu, row_s], jac[i_nu + 1, row_s] = e1 * dF_dv * r, e2 * dF_dv * r
+                jac[i_nu, row_z], jac[i_nu + 1, row_z] = e1 * dF_dz, e2 * dF_dz
+                n11 -= e1 * d1 * dF_dv
+                n12 -= e1 * d2 * dF_dv
+                n21 -= e2 * d1 * dF_dv
+                n22 -= e2 * d2 * dF_dv
         eps = p.omega_eps_brake
         for k, brake in ((0, float(u[2])), (1, float(u[3]))):
             ratio = spins[k] / eps
             if brake and abs(ratio) < 20.0:          # d/domega of -brake tanh(omega/eps); ~0 beyond
                 jac[i_spin + k, i_spin + k] -= brake / (eps * math.cosh(ratio) ** 2) / self.spin_inertia[0]
-        jac[i_nu:i_nu + 2, i_nu:i_nu + 2] = dnu_dot_dnu
+        jac[i_nu, i_nu], jac[i_nu, i_nu + 1], jac[i_nu + 1, i_nu], jac[i_nu + 1, i_nu + 1] = n11, n12, n21, n22
         return jac
 
     # --------------------------------------------------------------- energies
