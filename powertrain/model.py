@@ -168,14 +168,31 @@ class PowertrainModel:
         self.plan = self.drive.plan(omega, tau_cmd, soc, v1, v2)
         self.omega = omega
         self._note_limits()
+        options = {"jac": self._current_jacobian} if isinstance(self.drive, PhysicalDrive) else {}
         sol = solve_ivp(self.drive.rhs, (self.t, self.t + h), self.x, method="LSODA", rtol=self.rtol,
-                        atol=self.atol, args=(omega, self.plan))
+                        atol=self.atol, args=(omega, self.plan), **options)
         if sol.status < 0:
             raise RuntimeError(f"powertrain integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
         self.x = sol.y[:, -1].copy()
         for cause, name in control.REGEN_LIMITS.items():
             self.e_lost[name] += self.plan.lost[cause] * h
         self.t += h
+
+    def _current_jacobian(self, t, x, omega, plan) -> np.ndarray:
+        """d rhs / d x with only the armature-current columns (the stiff ones) by finite differences.
+
+        The RC voltages, the SOC and the energy integrals are slow or do not
+        feed back; leaving their columns out costs LSODA a few Newton
+        iterations, not accuracy, and saves 11 RHS calls per Jacobian.
+        """
+        f0 = self.drive.rhs(t, x, omega, plan)
+        jac = np.zeros((x.size, x.size))
+        for j in (0, 1):
+            step = 1e-6 * max(1.0, abs(x[j]))
+            shifted = x.copy()
+            shifted[j] += step
+            jac[:, j] = (self.drive.rhs(t, shifted, omega, plan) - f0) / step
+        return jac
 
     def _note_limits(self) -> None:
         active = {c for c in self.plan.cause if c != control.NONE}
