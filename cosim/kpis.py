@@ -36,9 +36,11 @@ def pack_capacity_Ah(powertrain) -> float:
 
 
 def pack_energy_Wh(powertrain) -> float:
-    """Nominal pack energy [Wh]: capacity times the mean of the OCV table."""
+    """Nominal pack energy [Wh]: capacity times the OCV averaged over SOC (trapezoidal integral)."""
     b = powertrain.battery
-    return pack_capacity_Ah(powertrain) * float(np.mean(b.ocv_V)) * b.cells_series
+    soc, ocv = np.asarray(b.ocv_soc, float), np.asarray(b.ocv_V, float)
+    mean_ocv = float(np.trapezoid(ocv, soc) / (soc[-1] - soc[0]))
+    return pack_capacity_Ah(powertrain) * mean_ocv * b.cells_series
 
 
 def traction_limit(vehicle) -> float:

@@ -72,10 +72,30 @@ class Study:
         return [{**self.fixed, **p} for p in chosen]
 
 
-def point_id(changes: dict) -> str:
-    """A stable id of a point: the hash of its changes (so a rerun recognises finished points)."""
-    text = json.dumps(changes, sort_keys=True, default=float)
+def point_id(changes: dict, base_signature: str = "") -> str:
+    """A stable id of a point: the hash of its changes and of the base scenario's files (so a rerun
+    recognises finished points, and an edited base scenario runs them again)."""
+    text = json.dumps(changes, sort_keys=True, default=str) + base_signature
     return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def base_signature(base: Path) -> str:
+    """Hash of the base scenario file and of the files it names (vehicle, powertrain, driver, height map)."""
+    from cosim.scenario import load_scenario
+
+    digest = hashlib.sha256(Path(base).read_bytes())
+    scenario = load_scenario(base)
+    for name in (scenario.vehicle, scenario.powertrain, str(scenario.driver)):
+        path = Path(name)
+        if path.is_file():
+            digest.update(path.read_bytes())
+            raw = read_toml(path, "file")
+            heightmap = raw.get("terrain", {}).get("heightmap") if isinstance(raw.get("terrain"), dict) else None
+            if isinstance(heightmap, str) and (path.parent / heightmap).is_file():
+                digest.update((path.parent / heightmap).read_bytes())
+        else:
+            digest.update(name.encode())           # a preset: its name
+    return digest.hexdigest()[:16]
 
 
 def latin_hypercube(factors, samples: int, seed: int) -> list[dict]:
@@ -84,8 +104,11 @@ def latin_hypercube(factors, samples: int, seed: int) -> list[dict]:
     columns = []
     for f in factors:
         strata = (rng.permutation(samples) + rng.random(samples)) / samples
-        values = f.low + strata * (f.high - f.low)
-        columns.append([int(round(v)) if f.integer else float(v) for v in values])
+        if f.integer:      # [low, high + 1) floored: every whole number gets the same share
+            values = np.floor(f.low + strata * (f.high + 1 - f.low))
+            columns.append([int(min(v, f.high)) for v in values])
+        else:
+            columns.append([float(f.low + s * (f.high - f.low)) for s in strata])
     return [{f.key: col[k] for f, col in zip(factors, columns)} for k in range(samples)]
 
 

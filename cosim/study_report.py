@@ -82,27 +82,46 @@ def plot_pareto(ok_rows):
     return fig
 
 
-def plot_heatmap(ok_rows, fx, fy, kpi):
-    xs = sorted({r["changes"][fx] for r in ok_rows})
-    ys = sorted({r["changes"][fy] for r in ok_rows})
-    grid = np.full((len(ys), len(xs)), np.nan)
+def _label(value) -> str:
+    return f"{value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
+
+
+def plot_heatmap(ok_rows, fx, fy, kpi, others: bool = False):
+    """``kpi`` over factors fx and fy; with more factors varied, each cell is the mean over the others."""
+    key = lambda v: _label(v)                      # noqa: E731 - values may be strings or lists
+    xs = sorted({key(r["changes"].get(fx)) for r in ok_rows}, key=_sort_key)
+    ys = sorted({key(r["changes"].get(fy)) for r in ok_rows}, key=_sort_key)
+    cells = {}
     for r in ok_rows:
-        grid[ys.index(r["changes"][fy]), xs.index(r["changes"][fx])] = r["kpis"][kpi]
+        cells.setdefault((ys.index(key(r["changes"].get(fy))), xs.index(key(r["changes"].get(fx)))), []).append(
+            r["kpis"][kpi])
+    grid = np.full((len(ys), len(xs)), np.nan)
+    for (i, j), values in cells.items():
+        grid[i, j] = float(np.mean(values))
     fig, ax = plt.subplots(figsize=(7, 5))
     image = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
-    ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
-    ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
+    ax.set_xticks(range(len(xs)), xs)
+    ax.set_yticks(range(len(ys)), ys)
     for (i, j), value in np.ndenumerate(grid):
         if np.isfinite(value):
             ax.text(j, i, f"{value:.3g}", ha="center", va="center", color="w", fontsize=8)
-    fig.colorbar(image, ax=ax, label=kpi)
+    fig.colorbar(image, ax=ax, label=kpi + (" (mean over the other factors)" if others else ""))
     ax.set(xlabel=fx, ylabel=fy, title=f"{kpi} over {fx} and {fy}")
     fig.tight_layout()
     return fig
 
 
-def sensitivities(ok_rows, factors, kpi="Wh_per_km") -> dict[str, float]:
-    """Standardized regression coefficients of ``kpi`` on the numeric factors [kpi units per std]."""
+def _sort_key(label: str):
+    try:
+        return (0, float(label), label)
+    except ValueError:
+        return (1, 0.0, label)
+
+
+def sensitivities(rows, factors, kpi="Wh_per_km") -> dict[str, float]:
+    """Standardized regression coefficients of ``kpi`` on the numeric factors [kpi units per std],
+    fitted on the feasible points with a finite ``kpi``."""
+    ok_rows = [r for r in rows if r["kpis"].get("completed") and np.isfinite(r["kpis"].get(kpi, np.nan))]
     numeric = [f for f in factors if all(isinstance(r["changes"].get(f), (int, float)) for r in ok_rows)]
     if not numeric or len(ok_rows) < len(numeric) + 1:
         return {}
@@ -157,7 +176,8 @@ def write_report(study, rows, out_dir: Path, n_best: int = 5) -> Path:
             figures["sensitivity.png"] = plot_sensitivity(sens)
         if len(factors) >= 2 and study.design == "grid":
             for kpi in ("Wh_per_km", "regen_share"):
-                figures[f"heatmap_{kpi}.png"] = plot_heatmap(ok, factors[0], factors[1], kpi)
+                figures[f"heatmap_{kpi}.png"] = plot_heatmap(ok, factors[0], factors[1], kpi,
+                                                             others=len(factors) > 2)
         if feasible:
             figures["soc_best.png"] = plot_soc(feasible[:n_best], out_dir)
     for name, fig in figures.items():

@@ -35,7 +35,7 @@ from pathlib import Path
 
 from gnt_fmu.validation import ConfigError, get_key_path, read_toml, set_key_path
 
-from .study import Study, load_study, point_id
+from .study import Study, base_signature, load_study, point_id
 
 KINDS = ("vehicle", "powertrain", "driver")
 FMU_NAME = {"vehicle": "gnt", "powertrain": "powertrain", "driver": "driver"}
@@ -107,14 +107,23 @@ def _build(kind: str, scenario, target: Path) -> Path:
 
 
 # ------------------------------------------------------------------ preparing
-def prepare(study: Study, out_dir: Path, log=print) -> tuple[list[PointJob], list[dict]]:
-    """Variant files, validation and FMU builds; returns (jobs to run, rows of invalid points)."""
+def prepare(study: Study, out_dir: Path, log=print, skip=frozenset()) -> tuple[list[PointJob], list[dict], list]:
+    """Variant files, validation and FMU builds for the points not in ``skip``.
+
+    Returns (jobs to run, rows of points that cannot run, the ids of every
+    point of the design).
+    """
     from cosim.scenario import load_scenario
     from cosim.variants import write_variant
+    from gnt_fmu_build.fmu_recipe import BuildError
 
-    jobs, invalid, built = [], [], {}
+    jobs, invalid, built, ids = [], [], {}, []
+    signature = base_signature(study.base)
     for changes in study.design_points():
-        pid = point_id(changes)
+        pid = point_id(changes, signature)
+        ids.append(pid)
+        if pid in skip:
+            continue
         point_dir = out_dir / "points" / pid
         try:
             scenario = load_scenario(write_variant(study.base, changes, point_dir))
@@ -123,17 +132,21 @@ def prepare(study: Study, out_dir: Path, log=print) -> tuple[list[PointJob], lis
             invalid.append({"id": pid, "changes": changes, "status": "invalid", "error": str(exc)})
             continue
         fmus = {}
-        for kind, (digest, _) in split.items():
-            key = (kind, digest)
-            if key not in built:
-                log(f"building {FMU_NAME[kind]} FMU for structure {digest}")
-                built[key] = str(_build(kind, scenario, out_dir / "fmus" / kind / digest))
-            fmus[FMU_NAME[kind]] = built[key]
+        try:
+            for kind, (digest, _) in split.items():
+                key = (kind, digest)
+                if key not in built:
+                    log(f"building {FMU_NAME[kind]} FMU for structure {digest}")
+                    built[key] = str(_build(kind, scenario, out_dir / "fmus" / kind / digest))
+                fmus[FMU_NAME[kind]] = built[key]
+        except (BuildError, ConfigError, RuntimeError) as exc:
+            invalid.append({"id": pid, "changes": changes, "status": "failed", "error": f"FMU build: {exc}"})
+            continue
         jobs.append(PointJob(id=pid, changes=changes, scenario=str(point_dir / "scenario.toml"),
                              out_dir=str(point_dir), fmus=fmus,
                              parameters={FMU_NAME[k]: values for k, (_, values) in split.items()},
                              speed_tolerance=study.speed_rms_error, soc_min=study.soc_min))
-    return jobs, invalid
+    return jobs, invalid, ids
 
 
 # ------------------------------------------------------------------ one point
@@ -184,7 +197,8 @@ class Store:
         self.db.commit()
 
     def finished(self) -> set[str]:
-        return {r[0] for r in self.db.execute("SELECT id FROM points")}
+        """Points not to run again: those that ran or are invalid (failed ones are retried)."""
+        return {r[0] for r in self.db.execute("SELECT id FROM points WHERE status != 'failed'")}
 
     def add(self, row: dict) -> None:
         self.db.execute("INSERT OR REPLACE INTO points VALUES (?, ?, ?, ?, ?, ?, ?)",
@@ -192,9 +206,12 @@ class Store:
                          json.dumps(row.get("kpis", {})), row.get("wall_time_s", 0.0), time.time()))
         self.db.commit()
 
-    def rows(self) -> list[dict]:
+    def rows(self, ids=None) -> list[dict]:
+        """The stored rows (of ``ids`` only, in that order, when given)."""
         out = []
         for pid, status, error, changes, kpis, wall, _ in self.db.execute("SELECT * FROM points ORDER BY rowid"):
+            if ids is not None and pid not in ids:
+                continue
             out.append({"id": pid, "status": status, "error": error, "changes": json.loads(changes),
                         "kpis": json.loads(kpis), "wall_time_s": wall})
         return out
@@ -223,37 +240,60 @@ class StudyProgress:
               f"elapsed {elapsed:.0f} s, eta {eta:.0f} s", file=sys.stderr, flush=True)
 
 
-def _local_results(jobs, workers: int):
+def _failed_row(job: PointJob, error: str) -> dict:
+    return {"id": job.id, "changes": job.changes, "status": "failed", "kpis": {}, "error": error,
+            "wall_time_s": 0.0}
+
+
+def _local_results(jobs, workers: int, attempts: int = 3):
+    """Rows as points finish. A worker process that dies (a crash in native code, an OOM kill)
+    breaks the pool: the points it took down are run again in a new pool, up to ``attempts`` times."""
     if workers <= 1:
         for job in jobs:
             yield run_point(job)
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
 
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(run_point, job) for job in jobs]
-        try:
-            for future in as_completed(futures):
-                yield future.result()
-        finally:
-            for future in futures:
-                future.cancel()
+    tries = {job.id: 0 for job in jobs}
+    pending = list(jobs)
+    while pending:
+        retry = []
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {pool.submit(run_point, job): job for job in pending}
+            try:
+                for future in as_completed(futures):
+                    job = futures[future]
+                    try:
+                        yield future.result()
+                    except BrokenProcessPool:
+                        tries[job.id] += 1
+                        if tries[job.id] < attempts:
+                            retry.append(job)
+                        else:
+                            yield _failed_row(job, f"worker process died {attempts} times running this point")
+            finally:
+                for future in futures:
+                    future.cancel()
+        pending = retry
 
 
 def _dask_results(jobs, scheduler):
     from distributed import Client, as_completed
 
+    import uuid
+
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    run_tag = uuid.uuid4().hex[:8]          # keys unique per run: a shared client may hold older ones
     try:
-        futures = [client.submit(run_point, job, key=f"point-{job.id}", pure=False, retries=2) for job in jobs]
-        for future in as_completed(futures):
+        futures = {client.submit(run_point, job, key=f"point-{job.id}-{run_tag}", pure=False, retries=2): job
+                   for job in jobs}
+        for future in as_completed(list(futures)):
             try:
                 yield future.result()
             except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker after the retries
-                job = next(j for j in jobs if f"point-{j.id}" == future.key)
-                yield {"id": job.id, "changes": job.changes, "status": "failed", "kpis": {},
-                       "error": f"{type(exc).__name__}: {exc}", "wall_time_s": 0.0}
+                yield _failed_row(futures[future], f"{type(exc).__name__}: {exc}")
     finally:
         if not isinstance(scheduler, Client):
             client.close()
@@ -285,13 +325,12 @@ def run_study(study_path, out_dir, workers: int | None = None, scheduler=None, p
     try:
         finished = store.finished()
         log = (lambda m: print(m, file=sys.stderr, flush=True)) if progress else (lambda m: None)
-        jobs, invalid = prepare(study, out, log)
+        jobs, invalid, ids = prepare(study, out, log, skip=finished)
         for row in invalid:
-            if row["id"] not in finished:
-                log(f"invalid point {row['id']}: {row['error']}")
-                store.add(row)
-        todo = [job for job in jobs if job.id not in finished]
-        skipped = len(jobs) - len(todo)
+            log(f"{row['status']} point {row['id']}: {row['error']}")
+            store.add(row)
+        todo = jobs
+        skipped = sum(1 for pid in ids if pid in finished)
         if skipped:
             log(f"resuming: {skipped} point(s) already in the store are skipped")
         show = StudyProgress(len(todo), progress)
@@ -305,7 +344,7 @@ def run_study(study_path, out_dir, workers: int | None = None, scheduler=None, p
             if stop_after is not None and ran >= stop_after:
                 results.close()
                 break
-        rows = store.rows()
+        rows = store.rows(ids)
     finally:
         store.close()
     if report:

@@ -137,6 +137,9 @@ def _derived_vehicle_keys(problems: list, raw: dict, changes: dict) -> None:
             if isinstance(initial.get("psi"), list):
                 psi = initial["psi"][:n + 1]
                 initial["psi"] = psi + [psi[-1]] * (n + 1 - len(psi))
+            if isinstance(initial.get("beta"), list):       # the psi0 + beta form: new joints straight
+                beta = initial["beta"][:n]
+                initial["beta"] = beta + [0.0] * (n - len(beta))
             if isinstance(raw.get("terrain", {}).get("mu_rr"), list):
                 mu = raw["terrain"]["mu_rr"][:n + 1]
                 raw["terrain"]["mu_rr"] = mu + [mu[-1]] * (n + 1 - len(mu))
@@ -145,5 +148,9 @@ def _derived_vehicle_keys(problems: list, raw: dict, changes: dict) -> None:
         if not isinstance(payload, (int, float)) or isinstance(payload, bool) or payload < 0:
             problems.append(f"vehicle.payload_kg = {fmt(payload)}: must be a number >= 0 (kg per trailer)")
         else:
-            for seg in raw.get("segment", [])[1:]:
-                seg["m"] = float(seg["m"]) + float(payload)
+            for k, seg in enumerate(raw.get("segment", [])[1:], start=1):
+                if isinstance(seg.get("m"), (int, float)) and not isinstance(seg.get("m"), bool):
+                    seg["m"] = float(seg["m"]) + float(payload)
+                else:
+                    problems.append(f"vehicle.payload_kg = {fmt(payload)}: segment[{k}].m = {fmt(seg.get('m'))} "
+                                    "is not a number to add the payload to")

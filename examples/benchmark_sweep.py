@@ -45,7 +45,7 @@ def main(argv=None):
         path.write_text(STUDY.format(base=base, t_end=args.t_end))
         study = load_study(path)
         for workers in (1, 2):
-            jobs, _ = prepare(study, Path(tmp) / f"w{workers}", log=lambda m: None)
+            jobs, _, _ = prepare(study, Path(tmp) / f"w{workers}", log=lambda m: None)
             start = time.perf_counter()
             rows = list(_local_results(jobs, workers))
             wall = time.perf_counter() - start

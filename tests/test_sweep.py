@@ -152,3 +152,20 @@ def test_latin_hypercube_covers_every_stratum(tmp_path):
     assert [int((r - 60.0) / 4.0) for r in ratios] == list(range(10))        # one point per tenth of the range
     assert {p["powertrain.battery.cells_series"] for p in points} <= {6, 7, 8}
     assert points == load_study(path).design_points()                          # the seed fixes the sample
+
+
+def test_an_edited_base_scenario_runs_its_points_again(tmp_path):
+    """Point ids include the base scenario's files: after an edit the old rows are not reused, and
+    the report covers only the current design."""
+    base = tmp_path / "base.toml"
+    base.write_text(BASE.read_text().replace('"../../cosim/scenarios/', f'"{BASE.parents[2]}/cosim/scenarios/')
+                    .replace("t_end_s = 40.0", "t_end_s = 2.0"))
+    study = tmp_path / "study.toml"
+    study.write_text(f'[study]\nbase = "{base}"\ndesign = "list"\n[[point]]\n"powertrain.gearbox.ratio" = 70.0\n'
+                     '[[point]]\n"vehicle.terrain.surface" = "sand"\n')
+    first = run_study(study, tmp_path / "out", workers=1, progress=False)
+    base.write_text(base.read_text().replace("t_end_s = 2.0", "t_end_s = 3.0"))
+    second = run_study(study, tmp_path / "out", workers=1, progress=False)
+    assert first.ran == 2 and second.ran == 2 and second.skipped == 0 and len(second.rows) == 2
+    assert {r["id"] for r in first.rows}.isdisjoint({r["id"] for r in second.rows})
+    assert all(r["kpis"]["mission_time_s"] == pytest.approx(3.0) for r in second.rows)
