@@ -245,12 +245,14 @@ def _failed_row(job: PointJob, error: str) -> dict:
             "wall_time_s": 0.0}
 
 
-def _local_results(jobs, workers: int, attempts: int = 3):
+def _local_results(jobs, workers: int, attempts: int = 3, function=None):
     """Rows as points finish. A worker process that dies (a crash in native code, an OOM kill)
-    breaks the pool: the points it took down are run again in a new pool, up to ``attempts`` times."""
+    breaks the pool: the points it took down are run again in a new pool, up to ``attempts`` times.
+    ``function`` (default :func:`run_point`) runs one job."""
+    function = function or run_point
     if workers <= 1:
         for job in jobs:
-            yield run_point(job)
+            yield function(job)
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -261,7 +263,7 @@ def _local_results(jobs, workers: int, attempts: int = 3):
     while pending:
         retry = []
         with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = {pool.submit(run_point, job): job for job in pending}
+            futures = {pool.submit(function, job): job for job in pending}
             try:
                 for future in as_completed(futures):
                     job = futures[future]

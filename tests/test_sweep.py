@@ -169,3 +169,15 @@ def test_an_edited_base_scenario_runs_its_points_again(tmp_path):
     assert first.ran == 2 and second.ran == 2 and second.skipped == 0 and len(second.rows) == 2
     assert {r["id"] for r in first.rows}.isdisjoint({r["id"] for r in second.rows})
     assert all(r["kpis"]["mission_time_s"] == pytest.approx(3.0) for r in second.rows)
+
+
+def test_a_dead_local_worker_process_is_replaced_and_its_point_rerun(tmp_path):
+    from cosim.sweep import PointJob, _local_results
+    from sweep_crash_helper import crash_once
+
+    jobs = [PointJob(id=name, changes={"n": k}, scenario="", out_dir=str(tmp_path / name))
+            for k, name in enumerate(("crashes", "a", "b"))]
+    rows = list(_local_results(jobs, workers=2, function=crash_once))
+    assert sorted(r["id"] for r in rows) == ["a", "b", "crashes"]
+    assert all(r["status"] == "ok" for r in rows)
+    assert (tmp_path / "crashes" / "crashed-once").exists()
