@@ -125,15 +125,21 @@ class RunResult:
     fmu_time_s: dict = field(default_factory=dict)  # FMU name -> wall time inside its FMI calls [s]
 
 
-def build_fmus(scenario, fmu_dir: Path) -> dict[str, Path]:
-    """Build the three FMUs of a scenario into ``fmu_dir``."""
+def build_fmu(name: str, scenario, target: Path) -> Path:
+    """Build the scenario's FMU ``name`` (one of :data:`ORDER`) into ``target``."""
     from gnt_fmu_build.driver_fmu import build_driver
     from gnt_fmu_build.gnt_vehicle import build_gnt_vehicle
     from gnt_fmu_build.powertrain_fmu import build_powertrain
 
-    return {"gnt": build_gnt_vehicle(scenario.vehicle, fmu_dir / "gnt"),
-            "powertrain": build_powertrain(scenario.powertrain, fmu_dir / "powertrain"),
-            "driver": build_driver(scenario.driver, fmu_dir / "driver")}
+    builders = {"gnt": (build_gnt_vehicle, scenario.vehicle), "powertrain": (build_powertrain, scenario.powertrain),
+                "driver": (build_driver, scenario.driver)}
+    builder, source = builders[name]
+    return builder(source, target)
+
+
+def build_fmus(scenario, fmu_dir: Path) -> dict[str, Path]:
+    """Build the three FMUs of a scenario into ``fmu_dir/<name>``."""
+    return {name: build_fmu(name, scenario, fmu_dir / name) for name in ("gnt", "powertrain", "driver")}
 
 
 class Progress:

@@ -96,16 +96,6 @@ def split_structure(kind: str, scenario) -> tuple[str, dict]:
     return digest, values
 
 
-def _build(kind: str, scenario, target: Path) -> Path:
-    from gnt_fmu_build.driver_fmu import build_driver
-    from gnt_fmu_build.gnt_vehicle import build_gnt_vehicle
-    from gnt_fmu_build.powertrain_fmu import build_powertrain
-
-    source = {"vehicle": scenario.vehicle, "powertrain": scenario.powertrain, "driver": scenario.driver}[kind]
-    builder = {"vehicle": build_gnt_vehicle, "powertrain": build_powertrain, "driver": build_driver}[kind]
-    return builder(source, target)
-
-
 # ------------------------------------------------------------------ preparing
 def prepare(study: Study, out_dir: Path, log=print, skip=frozenset()) -> tuple[list[PointJob], list[dict], list]:
     """Variant files, validation and FMU builds for the points not in ``skip``.
@@ -113,6 +103,7 @@ def prepare(study: Study, out_dir: Path, log=print, skip=frozenset()) -> tuple[l
     Returns (jobs to run, rows of points that cannot run, the ids of every
     point of the design).
     """
+    from cosim import master
     from cosim.scenario import load_scenario
     from cosim.variants import write_variant
     from gnt_fmu_build.fmu_recipe import BuildError
@@ -137,7 +128,7 @@ def prepare(study: Study, out_dir: Path, log=print, skip=frozenset()) -> tuple[l
                 key = (kind, digest)
                 if key not in built:
                     log(f"building {FMU_NAME[kind]} FMU for structure {digest}")
-                    built[key] = str(_build(kind, scenario, out_dir / "fmus" / kind / digest))
+                    built[key] = str(master.build_fmu(FMU_NAME[kind], scenario, out_dir / "fmus" / kind / digest))
                 fmus[FMU_NAME[kind]] = built[key]
         except (BuildError, ConfigError, RuntimeError) as exc:
             invalid.append({"id": pid, "changes": changes, "status": "failed", "error": f"FMU build: {exc}"})
@@ -331,14 +322,13 @@ def run_study(study_path, out_dir, workers: int | None = None, scheduler=None, p
         for row in invalid:
             log(f"{row['status']} point {row['id']}: {row['error']}")
             store.add(row)
-        todo = jobs
         skipped = sum(1 for pid in ids if pid in finished)
         if skipped:
             log(f"resuming: {skipped} point(s) already in the store are skipped")
-        show = StudyProgress(len(todo), progress)
+        show = StudyProgress(len(jobs), progress)
         ran = 0
-        results = (_dask_results(todo, scheduler) if scheduler is not None
-                   else _local_results(todo, workers or os.cpu_count() or 1))
+        results = (_dask_results(jobs, scheduler) if scheduler is not None
+                   else _local_results(jobs, workers or os.cpu_count() or 1))
         for row in results:
             store.add(row)
             show(row)

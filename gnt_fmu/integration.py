@@ -280,11 +280,9 @@ class RestartingStepper:
     step, within the tolerance); the state to save is just ``(t, x)``.
     """
 
-    def __init__(self, model, x0: np.ndarray, t0: float, tolerances: Tolerances = Tolerances(method="LSODA"),
-                 t_bound: float = np.inf):
+    def __init__(self, model, x0: np.ndarray, t0: float, tolerances: Tolerances = Tolerances(method="LSODA")):
         self.model = model
-        self.tolerances = tolerances if tolerances.method != "DOP853" else Tolerances(
-            rtol=tolerances.rtol, atol=tolerances.atol, method="LSODA", max_step=tolerances.max_step)
+        self.tolerances = tolerances if tolerances.method != "DOP853" else replace(tolerances, method="LSODA")
         self.t = float(t0)
         self.x = np.array(x0, dtype=float)
         self.n_rhs = 0

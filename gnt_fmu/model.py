@@ -215,6 +215,10 @@ class GNTModel:
     # --------------------------------------------------------------- energies
     def kinetic_energy(self, x) -> float:
         tw = kinematics.chain_twists(self.geometry, x[self.i_psi], x[self.i_nu])
+        return self._kinetic_energy(tw, x)
+
+    def _kinetic_energy(self, tw, x) -> float:
+        """KE [J] at state x whose chain twists ``tw`` are already known."""
         return dynamics.kinetic_energy(tw, self.params.Mw, self.params.Mv)
 
     def potential_energy(self, x, extra_slope=(0.0, 0.0)) -> float:
@@ -257,6 +261,6 @@ class GNTModel:
         out["v0"], out["w0"] = ev.twists.v[0], ev.twists.w[0]
         out.update(ev.powers)
         out["eta"] = power.instantaneous_efficiency(ev.powers)
-        out["KE"] = dynamics.kinetic_energy(ev.twists, self.params.Mw, self.params.Mv)
+        out["KE"] = self._kinetic_energy(ev.twists, x)
         out["PE"] = self.potential_energy(x, (u[4], u[5]))
         return out

@@ -159,8 +159,8 @@ class SlipGNTModel(GNTModel):
         powers["P_bristle"] = p_bristle
         powers["P_useful"] -= p_contact
         return Evaluation(psi=psi, twists=tw, points=pts, nu=(spins[0], spins[1]), nu_dot=nu_dot,
-                              tau_drive=(tau_r, tau_l), tau_brake=(brakes[0][0], brakes[1][0]), equations=eq,
-                              powers=powers, spin_dot=spin_dot, z_dot=z_dot, wheels=wheels)
+                          tau_drive=(tau_r, tau_l), tau_brake=(brakes[0][0], brakes[1][0]), equations=eq,
+                          powers=powers, spin_dot=spin_dot, z_dot=z_dot, wheels=wheels)
 
     def rhs(self, t, x, u) -> np.ndarray:
         ev = self.evaluate(x, u, details=False)
@@ -237,8 +237,8 @@ class SlipGNTModel(GNTModel):
         return jac
 
     # --------------------------------------------------------------- energies
-    def kinetic_energy(self, x) -> float:
-        tw = kinematics.chain_twists(self.geometry, x[self.i_psi], x[self.i_nu])
+    def _kinetic_energy(self, tw, x) -> float:
+        """Bodies (without wheel spin) plus every wheel's spin energy [J]."""
         spins = x[self.i_spin]
         spin_energy = sum(0.5 * self.spin_inertia[k // 2] * spins[k] ** 2 for k in range(len(spins)))
         return dynamics.kinetic_energy(tw, self.params.Mw, self.params.Mv) + spin_energy
@@ -266,7 +266,6 @@ class SlipGNTModel(GNTModel):
                 v_r, ratio, force = ev.wheels[k]
                 out[f"omega_{side}{i}"] = float(spins[k])
                 out[f"v_slip_{side}{i}"], out[f"slip_{side}{i}"], out[f"F_tyre_{side}{i}"] = v_r, ratio, force
-        out["KE"] = self.kinetic_energy(x)
         return {name: out[name] for name in self.output_names()}
 
 
