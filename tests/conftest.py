@@ -53,8 +53,9 @@ def pytest_unconfigure(config):
     This process loads and unloads dozens of FMUs (each with its native
     pythonfmu wrapper) and a Dask cluster; in about one full run in five the
     native teardown at interpreter exit aborted with "corrupted double-linked
-    list" after every test had passed (root cause not found; README, Tests). The report is complete at this point, so the process exits
-    with pytest's status directly.
+    list" after every test had passed (root cause not found; README, Tests).
+    The report is complete at this point, so the process exits with pytest's
+    status directly.
     """
     import os
     import sys
