@@ -14,13 +14,12 @@ if [ ! -x "$cargo" ]; then
   echo "setup-hosts: cargo not found: install Rust (rustup) to build the fmi-sim test host" >&2
   exit 1
 fi
-if ! ldconfig -p 2>/dev/null | grep -q 'libclang'; then
-  echo "setup-hosts: installing Debian's libclang-dev (needed to build fmi-sim)" >&2
-  if [ "$(id -u)" = 0 ]; then
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libclang-dev >/dev/null
-  else
-    sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libclang-dev >/dev/null
-  fi
+if ! libclang=$(bash "$(dirname "$0")/find-libclang.sh"); then
+  echo "setup-hosts: no libclang (the C library bindgen loads) found: installing Debian's libclang-dev" >&2
+  bash "$(dirname "$0")/apt-install.sh" libclang-dev
+  libclang=$(bash "$(dirname "$0")/find-libclang.sh") || {
+    echo "setup-hosts: libclang-dev is installed but no libclang.so* was found; set LIBCLANG_PATH" >&2; exit 1; }
 fi
+echo "setup-hosts: fmi-sim's bindgen will use $libclang" >&2
 echo "setup-hosts: building fmi-sim $want with cargo (a few minutes, once per machine)" >&2
 "$cargo" install fmi-sim --version "$want" --quiet

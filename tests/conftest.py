@@ -42,29 +42,3 @@ def make_vehicle(n_trailers: int, **kwargs):
 def rng():
     return np.random.default_rng(20261213)
 
-
-def pytest_sessionfinish(session, exitstatus):
-    session.config.stash[_EXIT_STATUS] = int(exitstatus)
-
-
-def pytest_unconfigure(config):
-    """End the test process without interpreter finalization.
-
-    This process loads and unloads dozens of FMUs (each with its native
-    pythonfmu wrapper) and a Dask cluster; in about one full run in five the
-    native teardown at interpreter exit aborted with "corrupted double-linked
-    list" after every test had passed (root cause not found; README, Tests).
-    The report is complete at this point, so the process exits with pytest's
-    status directly.
-    """
-    import os
-    import sys
-
-    status = config.stash.get(_EXIT_STATUS, None)
-    if status is not None:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(status)
-
-
-_EXIT_STATUS = pytest.StashKey[int]()

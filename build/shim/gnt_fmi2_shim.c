@@ -214,11 +214,19 @@ static int start_python(const char *resources) {
     return 1;
 }
 
-static void at_exit(void) {
-    /* Shut the interpreter down while the wrapper's state is still alive (the stock
-       wrapper's own destructor would run after its statics are gone). */
-    if (python_started_here && W.finalizePythonInterpreter) W.finalizePythonInterpreter();
+/* Destroy the wrapper's interpreter state (its static std::shared_ptr<PyState>) while the wrapper
+   is intact. The stock wrapper resets that shared_ptr in a library destructor; its C++ symbols are
+   STB_GNU_UNIQUE, so glibc never unloads it and, at process exit, the static's own destructor (run
+   by exit's __cxa_atexit handlers) comes first and the library destructor then releases the freed
+   control block a second time: heap corruption that aborts the host at exit ("corrupted
+   double-linked list", seen in later frees such as libgfortran's). Resetting it here first leaves
+   an empty shared_ptr to both. It never calls Python in a Python host (the wrapper finalizes only
+   an interpreter its own thread started, and it never starts one: the host's or ours exists). */
+static void reset_wrapper_state(void) {
+    if (W.handle && W.finalizePythonInterpreter) W.finalizePythonInterpreter();
 }
+
+static void at_exit(void) { reset_wrapper_state(); }
 
 #define LOAD_W(field, symbol) W.field = dlsym(W.handle, symbol); \
     if (W.field == NULL) { snprintf(load_error, sizeof load_error, "wrapper lacks %s", symbol); return 0; }
@@ -259,7 +267,11 @@ static int load_wrapper(const char *resources) {
     LOAD_W(SerializeFMUstate, "fmi2SerializeFMUstate") LOAD_W(DeSerializeFMUstate, "fmi2DeSerializeFMUstate")
     LOAD_W(DoStep, "fmi2DoStep")
     W.finalizePythonInterpreter = (void (*)(void))dlsym(W.handle, "finalizePythonInterpreter");
-    if (python_started_here) atexit(at_exit);   /* registered after the wrapper: runs before its destructors */
+    static int exit_handler_registered = 0;
+    if (!exit_handler_registered) {        /* registered after the wrapper: runs before its statics die */
+        atexit(at_exit);
+        exit_handler_registered = 1;
+    }
     return 1;
 }
 
@@ -269,6 +281,7 @@ static int load_wrapper(const char *resources) {
    cannot be imported again after Py_Finalize). */
 static void release_wrapper(void) {
     if (live_instances > 0 || python_started_here || any_dead || W.handle == NULL) return;
+    reset_wrapper_state();
     dlclose(W.handle);
     memset(&W, 0, sizeof W);
 }
