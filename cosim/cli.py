@@ -6,9 +6,13 @@ Usage (these forms are a contract)::
     gnt-cosim sweep STUDY.toml -o DIR [--scheduler ADDRESS] [--workers N]
 
 Writes ``DIR/results.csv`` (every output of every FMU as ``fmu.output`` columns,
-written as it goes), ``DIR/summary.json``, PNG plots, ``DIR/fmus/`` and
-``DIR/system.ssp`` (SSP 1.0: the FMUs and their connections). Exit
-status: 0 done, 2 bad scenario, 3 an FMU failed (results up to then are kept).
+written as it goes), ``DIR/summary.json``, PNG plots, ``DIR/fmus/``,
+``DIR/system.ssp`` (SSP 1.0: the FMUs and their connections) and
+``DIR/manifest.json`` (the files of the run: a rerun into DIR replaces exactly
+those; a DIR holding other files is refused). Exit status of ``run``: 0 done,
+2 bad scenario, option or output folder (before anything runs), 3 an FMU
+failed (results up to then are kept). Of ``sweep``: 0 at least one point ran,
+2 bad study, option or output folder, 3 no point of the study succeeded.
 """
 from __future__ import annotations
 
@@ -24,9 +28,11 @@ def main(argv: list[str] | None = None) -> int:
     run = sub.add_parser("run", help="run a scenario")
     run.add_argument("scenario", nargs="?", default=None, help="scenario TOML (default: the default scenario)")
     run.add_argument("-o", "--output", required=True, metavar="DIR")
-    run.add_argument("--step", type=float, default=None, help="communication step [s] (overrides the scenario)")
+    run.add_argument("--step", type=float, default=None, metavar="SECONDS",
+                     help="communication step [s] (overrides the scenario; must divide the end time)")
+    run.add_argument("--t-end", type=float, default=None, metavar="SECONDS", help="end time [s] (overrides the scenario)")
     run.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None)
-    run.add_argument("--iterations", type=int, default=None, help="iterate each step with state rollback")
+    run.add_argument("--iterations", type=int, default=None, help="iterate each step with state rollback (>= 0)")
     run.add_argument("--no-plots", action="store_true")
     run.add_argument("--quiet", action="store_true")
     sweep = sub.add_parser("sweep", help="run (or resume) a sizing study")
@@ -37,19 +43,21 @@ def main(argv: list[str] | None = None) -> int:
     sweep.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
     sweep.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
+    from gnt_fmu.files import ResultFileError
     from gnt_fmu.validation import ConfigError
 
     if args.command == "sweep":
         return _sweep(args)
 
     from .run import run_scenario
-    from .scenario import load_scenario
+    from .scenario import load_scenario, with_overrides
+    from .summary import shown
 
     try:
-        scenario = load_scenario(args.scenario)
-        run = run_scenario(scenario, args.output, step=args.step, coupling=args.coupling, iterations=args.iterations,
-                           progress=not args.quiet, plots=not args.no_plots)
-    except (ConfigError, RuntimeError) as exc:
+        scenario = with_overrides(load_scenario(args.scenario), t_end=args.t_end, step=args.step,
+                                  coupling=args.coupling, iterations=args.iterations)
+        run = run_scenario(scenario, args.output, progress=not args.quiet, plots=not args.no_plots)
+    except (ConfigError, ResultFileError, RuntimeError) as exc:
         print(f"gnt-cosim: error: {exc}", file=sys.stderr)
         return 2
     out, result, summary = Path(args.output), run.result, run.summary
@@ -59,12 +67,13 @@ def main(argv: list[str] | None = None) -> int:
         return 3
     if not args.quiet:
         print(f"distance {summary['distance_m']:.1f} m, E_batt {summary['E_batt_J']:.0f} J, "
-              f"E_regen_batt {summary['E_regen_batt_J']:.0f} J, {summary['Wh_per_km']:.2f} Wh/km, "
-              f"energy closure {summary['energy_closure_rel_error']:.2e}; wrote {out}", file=sys.stderr)
+              f"E_regen_batt {summary['E_regen_batt_J']:.0f} J, {shown(summary['Wh_per_km'], '.2f')} Wh/km, "
+              f"energy closure {shown(summary['energy_closure_rel_error'], '.2e')}; wrote {out}", file=sys.stderr)
     return 0
 
 
 def _sweep(args) -> int:
+    from gnt_fmu.files import ResultFileError
     from gnt_fmu.validation import ConfigError
 
     from .sweep import run_study
@@ -72,12 +81,16 @@ def _sweep(args) -> int:
     try:
         run = run_study(args.study, args.output, workers=args.workers, scheduler=args.scheduler,
                         progress=not args.quiet)
-    except ConfigError as exc:
+    except (ConfigError, ResultFileError) as exc:
         print(f"gnt-cosim: error: {exc}", file=sys.stderr)
         return 2
     ok = sum(r["status"] == "ok" for r in run.rows)
     print(f"study: {len(run.rows)} points in the store ({ok} ok), {run.ran} run now, {run.skipped} skipped "
           f"(done before), {run.invalid} invalid; {run.wall_time_s:.0f} s; wrote {args.output}", file=sys.stderr)
+    if ok == 0:
+        print("gnt-cosim: error: no point of the study succeeded (see report.md for each point's error)",
+              file=sys.stderr)
+        return 3
     return 0
 
 

@@ -21,6 +21,7 @@ Layout (units in the key names)::
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,11 +30,32 @@ from gnt_fmu.validation import ConfigError, fmt, number, number_list, read_toml,
 
 from .driver import DriverSpec
 
-CONTROLLER = {"wheel_radius_m": ("wheel_radius", "> 0"), "mass_kg": ("mass", "> 0"),
-              "resistance_N": ("resistance", "finite"), "kp_speed_N_s_per_m": ("kp_speed", ">= 0"),
-              "ki_speed_N_per_m": ("ki_speed", ">= 0"), "kp_yaw_Nm_s": ("kp_yaw", ">= 0"),
-              "tau_max_Nm": ("tau_max", "> 0"), "lookahead_min_m": ("lookahead_min", "> 0"),
-              "lookahead_gain_s": ("lookahead_gain", ">= 0")}
+@dataclass(frozen=True)
+class ControllerKey:
+    """One ``[controller]`` key: the DriverSpec field, rule, SI unit (FMI spelling), bounds, description.
+
+    The one declaration of the key: validation and the FMU parameters read it.
+    """
+
+    field: str
+    rule: str
+    unit: str
+    min: float
+    max: float
+    description: str
+
+
+CONTROLLER = {
+    "wheel_radius_m": ControllerKey("wheel_radius", "> 0", "m", 0.0, 100.0, "wheel radius of the feed-forward"),
+    "mass_kg": ControllerKey("mass", "> 0", "kg", 0.0, 1e7, "vehicle mass of the feed-forward"),
+    "resistance_N": ControllerKey("resistance", "finite", "N", -1e7, 1e7, "resistance force of the feed-forward"),
+    "kp_speed_N_s_per_m": ControllerKey("kp_speed", ">= 0", "N.s/m", 0.0, 1e9, "speed loop proportional gain"),
+    "ki_speed_N_per_m": ControllerKey("ki_speed", ">= 0", "N/m", 0.0, 1e9, "speed loop integral gain"),
+    "kp_yaw_Nm_s": ControllerKey("kp_yaw", ">= 0", "N.m.s/rad", 0.0, 1e9, "yaw-rate loop proportional gain"),
+    "tau_max_Nm": ControllerKey("tau_max", "> 0", "N.m", 0.0, 1e5, "largest torque request per wheel"),
+    "lookahead_min_m": ControllerKey("lookahead_min", "> 0", "m", 0.0, 1e4, "shortest pure-pursuit look-ahead"),
+    "lookahead_gain_s": ControllerKey("lookahead_gain", ">= 0", "s", 0.0, 1e3, "look-ahead growth with speed"),
+}
 
 
 def driver_from_dict(raw: dict, name: str = "") -> DriverSpec:
@@ -67,11 +89,13 @@ def driver_from_dict(raw: dict, name: str = "") -> DriverSpec:
     ctrl = table(problems, raw, "controller")
     unknown_keys(problems, "controller.", ctrl, tuple(CONTROLLER))
     values = {}
-    for key, (field, rule) in CONTROLLER.items():
+    for key, declared in CONTROLLER.items():
         if key in ctrl:
-            v = number(problems, f"controller.{key}", ctrl[key], rule)
-            if v is not None:
-                values[field] = v
+            v = number(problems, f"controller.{key}", ctrl[key], declared.rule)
+            if v is not None and not declared.min <= v <= declared.max:
+                problems.append(f"controller.{key} = {fmt(v)}: must lie in [{fmt(declared.min)}, {fmt(declared.max)}]")
+            elif v is not None:
+                values[declared.field] = v
     if problems:
         raise ConfigError(problems, source=name or None, what="driver description")
     return DriverSpec(cycle_x=tuple(xs), cycle_speed=tuple(vs), cycle_basis=basis,

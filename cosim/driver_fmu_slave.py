@@ -8,7 +8,6 @@ structural; the controller gains are parameters (``controller.*``).
 from __future__ import annotations
 
 import copy
-import math
 
 from pythonfmu.default_experiment import DefaultExperiment
 
@@ -18,9 +17,13 @@ from gnt_fmu.variables import Variable
 from .driver import Driver
 from .driver_config import CONTROLLER, driver_from_dict
 
-INPUTS = (Variable("v0", "m/s", "tractor forward speed"), Variable("w0", "rad/s", "tractor yaw rate"),
-          Variable("x0", "m", "tractor axle midpoint x"), Variable("y0", "m", "tractor axle midpoint y"),
-          Variable("psi0", "rad", "tractor heading"))
+# Physical bounds of the measurements (beyond them fmi2DoStep is an fmi2Error naming the input).
+SPEED_MAX_M_S, YAW_RATE_MAX_RAD_S, POSITION_MAX_M, ANGLE_MAX_RAD = 1e3, 1e3, 1e7, 1e6
+INPUTS = (Variable("v0", "m/s", "tractor forward speed", min=-SPEED_MAX_M_S, max=SPEED_MAX_M_S),
+          Variable("w0", "rad/s", "tractor yaw rate", min=-YAW_RATE_MAX_RAD_S, max=YAW_RATE_MAX_RAD_S),
+          Variable("x0", "m", "tractor axle midpoint x", min=-POSITION_MAX_M, max=POSITION_MAX_M),
+          Variable("y0", "m", "tractor axle midpoint y", min=-POSITION_MAX_M, max=POSITION_MAX_M),
+          Variable("psi0", "rad", "tractor heading", min=-ANGLE_MAX_RAD, max=ANGLE_MAX_RAD))
 OUTPUTS = (Variable("tau_cmd_r", "N.m", "torque requested at the right wheel"),
            Variable("tau_cmd_l", "N.m", "torque requested at the left wheel"),
            Variable("v_ref", "m/s", "speed reference of the cycle"),
@@ -29,10 +32,8 @@ BOOLEANS = (("cycle_done", "the cycle has ended"),)
 
 
 def parameter_variables():
-    units = {"wheel_radius_m": "m", "mass_kg": "kg", "resistance_N": "N", "kp_speed_N_s_per_m": "N.s/m",
-             "ki_speed_N_per_m": "N/m", "kp_yaw_Nm_s": "N.m.s/rad", "tau_max_Nm": "N.m", "lookahead_min_m": "m",
-             "lookahead_gain_s": "s"}
-    return [Variable(f"controller.{key}", units[key], f"driver {key}", min=0.0) for key in CONTROLLER]
+    return [Variable(f"controller.{key}", k.unit, f"driver: {k.description}", min=k.min, max=k.max)
+            for key, k in CONTROLLER.items()]
 
 
 class DriverSlave(ProjectSlave):
@@ -46,8 +47,8 @@ class DriverSlave(ProjectSlave):
         self._raw = copy.deepcopy(self.DRIVER)
         spec = driver_from_dict(self._raw)
         controller = self._raw.setdefault("controller", {})
-        for key, (field, _) in CONTROLLER.items():
-            controller.setdefault(key, getattr(spec, field))
+        for key, declared in CONTROLLER.items():
+            controller.setdefault(key, getattr(spec, declared.field))
         self._driver = None
         self._command = None
         self._register_all(inputs=INPUTS, outputs=OUTPUTS, booleans=BOOLEANS, parameters=parameter_variables())
@@ -61,23 +62,16 @@ class DriverSlave(ProjectSlave):
         self._command = None
         return True
 
-    def _measure(self):
-        return [self._values[vr] for vr in self._input_vrs]
-
     def _advance(self, current_time, step_size, u) -> None:
-        if not all(math.isfinite(v) for v in u):
-            bad = [f"{v.name} = {x}" for v, x in zip(INPUTS, u) if not math.isfinite(x)]
-            self._report(ERROR, f"fmi2DoStep at t = {current_time:.9g} s: input {', '.join(bad)}: must be finite")
-            return
         v, w, x, y, psi = u
         self._command = self._driver.command(v, x, y, psi, w)
         self._driver.advance(step_size, v)
         self._values[TIME_VR] = current_time + step_size
 
-    def _compute_outputs(self):
+    def _compute_outputs(self, u):
         d = self._driver
         if self._command is None:
-            v, w, x, y, psi = self._measure()
+            v, w, x, y, psi = u
             self._command = d.command(v, x, y, psi, w)
         v_ref, _ = d.reference_speed(d.state.time, d.state.distance)
         return {"tau_cmd_r": self._command[0], "tau_cmd_l": self._command[1], "v_ref": v_ref,

@@ -12,6 +12,7 @@ From the results file (every output of every FMU), the summary
 * traction: ``tau_wheel_peak_Nm`` against ``tau_traction_limit_Nm`` (static
   friction of the base surface times the tractor wheel's static load times r);
 * losses: every ``loss_<name>_J`` of the summary;
+* ``Wh_per_km`` and ``Wh_per_tkm`` are ``None`` for a run that did not move;
 * mission: ``mission_time_s`` (when the driver's cycle ended, else the end
   time), ``speed_rms_error_m_s`` (while the cycle runs), ``completed`` (run
   finished, cycle met within the study's tolerance, SOC window kept).
@@ -63,7 +64,7 @@ def compute_kpis(results: dict, summary: dict, vehicle, powertrain, speed_tolera
     soc_floor = powertrain.battery.soc_min if soc_min is None else soc_min
     kpis = {
         "Wh_per_km": summary["Wh_per_km"],
-        "Wh_per_tkm": summary["Wh_per_km"] / mass_t,
+        "Wh_per_tkm": None if summary["Wh_per_km"] is None else summary["Wh_per_km"] / mass_t,
         "E_batt_J": summary["E_batt_J"],
         "E_regen_batt_J": summary["E_regen_batt_J"],
         "regen_share": summary["E_regen_batt_J"] / braking if braking > 0 else 0.0,
@@ -87,5 +88,6 @@ def compute_kpis(results: dict, summary: dict, vehicle, powertrain, speed_tolera
         lost = summary["E_lost_regen_limits_J"].get(limit, 0.0)
         kpis[f"regen_lost_share_{limit}"] = lost / braking if braking > 0 else 0.0
     kpis.update({k: v for k, v in summary.items() if k.startswith("loss_")})
-    kpis["completed"] = bool(rms_error <= speed_tolerance and kpis["SOC_min"] >= soc_floor)
+    kpis["completed"] = bool(rms_error <= speed_tolerance and kpis["SOC_min"] >= soc_floor
+                             and kpis["Wh_per_km"] is not None)       # a design that never moved did not
     return kpis

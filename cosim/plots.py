@@ -12,6 +12,8 @@ import numpy as np  # noqa: E402
 from gnt_fmu.plots import draw_vehicle, shade_regeneration  # noqa: E402
 from gnt_fmu.results import read_csv  # noqa: E402
 
+from .summary import shown  # noqa: E402
+
 
 def plot_path(r, vehicle, route, n_snapshots=10):
     fig, ax = plt.subplots(figsize=(9, 6))
@@ -108,9 +110,10 @@ def plot_summary(summary, scenario):
              f"distance            {summary['distance_m']:10.2f} m",
              f"energy drawn        {summary['E_batt_J']:10.1f} J  ({summary['E_batt_J'] / 3600:.3f} Wh)",
              f"energy recovered    {summary['E_regen_batt_J']:10.1f} J",
-             f"consumption         {summary['Wh_per_km']:10.2f} Wh/km",
+             f"consumption         {shown(summary['Wh_per_km'], '10.2f')} Wh/km",
              f"final SOC           {summary['final_SOC']:10.4f}",
-             f"energy closure      {summary['energy_closure_rel_error']:10.2e} (relative)", "", "losses [J]:"]
+             f"energy closure      {shown(summary['energy_closure_rel_error'], '10.2e')} (relative)", "",
+             "losses [J]:"]
     lines += [f"  {k[5:-2]:<18}{summary[k]:10.1f}" for k in summary if k.startswith("loss_")]
     lines += ["", "regeneration lost to limits [J]:"]
     lines += [f"  {k:<18}{v:10.3f}" for k, v in summary["E_lost_regen_limits_J"].items()]

@@ -5,9 +5,10 @@ the data flow is scenario -> FMUs -> results.csv -> summary.json -> PNGs.
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
+
+from gnt_fmu.files import OutputFolder, write_json
 
 from . import master
 from .ssp import export_ssp
@@ -30,15 +31,22 @@ def run_scenario(scenario, out_dir: str | Path, step: float | None = None, coupl
                  fmus: dict | None = None) -> ScenarioRun:
     """Run ``scenario`` into ``out_dir``; ``fmus`` reuses FMUs built before (else built into out_dir/fmus).
 
-    Raises ConfigError for an invalid vehicle, powertrain or driver file and
-    RuntimeError when a build fails; an FMU failure during the run is not an
-    exception: the returned ``result.completed`` is False and results up to
-    that time are in ``results.csv``.
+    ``out_dir`` is claimed first (:class:`gnt_fmu.files.OutputFolder`: it must be
+    new, empty or hold only a previous run's files, which are replaced; every
+    file written is listed in ``out_dir/manifest.json``). Raises ConfigError for
+    an invalid vehicle, powertrain or driver file, ResultFileError for an
+    output folder that cannot be used and RuntimeError when a build fails; an
+    FMU failure during the run is not an exception: the returned
+    ``result.completed`` is False and results up to that time are in
+    ``results.csv``.
     """
-    out = Path(out_dir)
+    folder = OutputFolder(out_dir).claim()
+    out = folder.path
     if fmus is None:
         fmus = master.build_fmus(scenario, out / "fmus")
-        export_ssp(fmus, out / "system.ssp")          # the same loop for SSP tools (fmpy.ssp and others)
+        folder.add(*fmus.values())
+        folder.add(export_ssp(fmus, out / "system.ssp"))   # the same loop for SSP tools (fmpy.ssp and others)
+    folder.add(out / "results.csv")
     result = master.run(scenario, fmus, out / "results.csv", progress=progress, step=step, coupling=coupling,
                         iterations=scenario.iterations if iterations is None else iterations,
                         iteration_tol=scenario.iteration_tol)
@@ -47,9 +55,9 @@ def run_scenario(scenario, out_dir: str | Path, step: float | None = None, coupl
     summary = summarize(result.final, result.initial)
     summary.update(wall_time_s=result.wall_time_s, real_time_factor=scenario.t_end / result.wall_time_s,
                    step_s=step or scenario.step, coupling=coupling or scenario.coupling)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    folder.add(write_json(out / "summary.json", summary))
     if plots:
         from .plots import write_plots
 
-        write_plots(out / "results.csv", summary, scenario, out)
+        folder.add(*write_plots(out / "results.csv", summary, scenario, out))
     return ScenarioRun(result, summary, out)

@@ -16,7 +16,7 @@ Layout (paths relative to the scenario file; vehicle and powertrain may be prese
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from gnt_fmu.validation import ConfigError, fmt, number, read_toml, table, unknown_keys
@@ -67,6 +67,7 @@ def scenario_from_dict(raw: dict, base: Path, name: str = "") -> Scenario:
     coupling = sim.get("coupling", "gauss-seidel")
     if coupling not in COUPLINGS:
         problems.append(f"simulation.coupling = {fmt(coupling)}: must be one of {', '.join(COUPLINGS)}")
+    _check_timing(problems, t_end, step, "simulation.t_end_s", "simulation.step_s")
     driver = base / files.get("driver", "") if isinstance(files.get("driver"), str) else None
     if driver is not None and not driver.is_file():
         problems.append(f"files.driver = {fmt(files['driver'])}: file not found ({driver})")
@@ -75,6 +76,47 @@ def scenario_from_dict(raw: dict, base: Path, name: str = "") -> Scenario:
     return Scenario(vehicle=_resolve(base, files["vehicle"]), powertrain=_resolve(base, files["powertrain"]),
                     driver=driver, t_end=t_end, step=step, coupling=coupling, output_interval=interval, name=name,
                     iterations=iterations, iteration_tol=iteration_tol)
+
+
+STEP_TOLERANCE = 1e-9      # relative: t_end / step may differ from a whole number by this much
+
+
+def _check_timing(problems: list[str], t_end, step, t_end_name: str, step_name: str) -> None:
+    """The communication step must not exceed the end time and must divide it (to STEP_TOLERANCE)."""
+    if t_end is None or step is None:
+        return
+    if step > t_end:
+        problems.append(f"{step_name} = {step:g}: must not exceed {t_end_name} = {t_end:g}")
+        return
+    steps = t_end / step
+    if abs(steps - round(steps)) > STEP_TOLERANCE * steps:
+        problems.append(f"{step_name} = {step:g}: must divide {t_end_name} = {t_end:g} "
+                        f"({t_end_name} / {step_name} = {steps:.9g} is not a whole number)")
+
+
+def with_overrides(scenario: Scenario, t_end: float | None = None, step: float | None = None,
+                   coupling: str | None = None, iterations: int | None = None) -> Scenario:
+    """The scenario with command-line overrides, validated as the file's values (named by option)."""
+    problems: list[str] = []
+    values = {}
+    for option, field, value in (("--t-end", "t_end", t_end), ("--step", "step", step)):
+        if value is not None:
+            values[field] = number(problems, option, value, "> 0")
+    if iterations is not None:
+        if iterations < 0:
+            problems.append(f"--iterations = {iterations}: must be a whole number >= 0")
+        values["iterations"] = iterations
+    if coupling is not None:
+        if coupling not in COUPLINGS:
+            problems.append(f"--coupling = {fmt(coupling)}: must be one of {', '.join(COUPLINGS)}")
+        values["coupling"] = coupling
+    if not problems:
+        names = ("--t-end" if t_end is not None else "simulation.t_end_s",
+                 "--step" if step is not None else "simulation.step_s")
+        _check_timing(problems, values.get("t_end", scenario.t_end), values.get("step", scenario.step), *names)
+    if problems:
+        raise ConfigError(problems, source=scenario.name or None, what="scenario (with command-line options)")
+    return replace(scenario, **values)
 
 
 def load_scenario(path: str | Path | None = None) -> Scenario:

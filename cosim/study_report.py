@@ -162,10 +162,11 @@ def plot_soc(best_rows, out_dir: Path):
     return fig
 
 
-def write_report(study, rows, out_dir: Path, n_best: int = 5) -> Path:
+def write_report(study, rows, out_dir: Path, n_best: int = 5) -> list[Path]:
+    """Write points.csv, the figures and report.md into ``out_dir``; returns the files written."""
     out_dir = Path(out_dir)
     write_table(rows, out_dir / "points.csv")
-    ok = [r for r in rows if r["status"] == "ok"]
+    ok = [r for r in rows if r["status"] == "ok" and r["kpis"]["Wh_per_km"] is not None]   # moved: has Wh/km
     factors = _varied(rows, _factor_keys(rows))
     feasible = sorted((r for r in ok if r["kpis"]["completed"]), key=lambda r: r["kpis"]["Wh_per_km"])
     figures = {}
@@ -184,7 +185,7 @@ def write_report(study, rows, out_dir: Path, n_best: int = 5) -> Path:
         fig.savefig(out_dir / name, dpi=110)
         plt.close(fig)
     lines = [f"# Sizing study {Path(study.path).name}", "",
-             f"Base scenario `{study.base}`, design `{study.design}`, {len(rows)} points: {len(ok)} ran, "
+             f"Base scenario `{study.base}`, design `{study.design}`, {len(rows)} points: {sum(r['status'] == 'ok' for r in rows)} ran, "
              f"{len(feasible)} feasible (cycle met within {study.speed_rms_error:g} m/s RMS and the SOC window "
              f"kept), {sum(r['status'] == 'failed' for r in rows)} failed, "
              f"{sum(r['status'] == 'invalid' for r in rows)} invalid.", "",
@@ -209,4 +210,4 @@ def write_report(study, rows, out_dir: Path, n_best: int = 5) -> Path:
     lines += ["", "Files: `points.csv`, `results.sqlite`, " + ", ".join(f"`{n}`" for n in figures) + "."]
     path = out_dir / "report.md"
     path.write_text("\n".join(lines) + "\n")
-    return path
+    return [out_dir / "points.csv", *(out_dir / name for name in figures), path]

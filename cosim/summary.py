@@ -7,6 +7,10 @@ energy; with the LuGre vehicle also tyre-slip losses, ``loss_slip_J``, and the
 bristles' stored energy), relative to the energy drawn. Gravity and kinetic energy come from
 the vehicle, the electrical side from the powertrain; what is left is the
 co-simulation's coupling error.
+
+Quantities that are undefined for a run are ``None`` (JSON ``null``):
+``Wh_per_km`` of a run that did not move, the closure of a run that drew no
+energy.
 """
 from __future__ import annotations
 
@@ -33,8 +37,8 @@ def summarize(final: dict, initial: dict) -> dict:
         "E_batt_J": e_batt,
         "E_regen_batt_J": final["powertrain.E_regen_batt"],
         "distance_m": distance,
-        "Wh_per_km": (e_batt / 3600.0) / (distance / 1000.0) if distance > 0 else float("nan"),
-        "energy_closure_rel_error": (e_batt - accounted) / e_batt if e_batt else float("nan"),
+        "Wh_per_km": (e_batt / 3600.0) / (distance / 1000.0) if distance > 0 else None,
+        "energy_closure_rel_error": (e_batt - accounted) / e_batt if e_batt else None,
         "delta_KE_J": d_ke,
         "delta_PE_J": d_pe,
         "E_stored_J": final["powertrain.E_stored"],
@@ -45,3 +49,8 @@ def summarize(final: dict, initial: dict) -> dict:
     }
     out.update(losses)
     return out
+
+
+def shown(value, spec: str) -> str:
+    """A summary value formatted with ``spec``, or 'n/a' where it is undefined (None)."""
+    return "n/a" if value is None else format(value, spec)

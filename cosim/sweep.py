@@ -16,6 +16,7 @@ Layout of the output directory::
     points/<id>/              the point's variant files and results.csv
     fmus/<kind>/<structure>/  the FMUs of each structure
     *.png, report.md
+    manifest.json             every file of the study (a rerun replaces the report, keeps the rest)
 
 Rerunning a study skips the points already in the store (finished, failed or
 invalid); a failing point is recorded with its error and does not stop the
@@ -33,11 +34,13 @@ import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from gnt_fmu.files import OutputFolder
 from gnt_fmu.validation import ConfigError, get_key_path, read_toml, set_key_path
 
 from .study import Study, base_signature, load_study, point_id
 
 KINDS = ("vehicle", "powertrain", "driver")
+STUDY_FILES = ("results.sqlite", "points/", "fmus/")    # kept by a rerun (the resume data)
 FMU_NAME = {"vehicle": "gnt", "powertrain": "powertrain", "driver": "driver"}
 
 
@@ -151,6 +154,7 @@ def run_point(job: PointJob) -> dict:
         from cosim.scenario import load_scenario
         from cosim.summary import summarize
         from gnt_fmu.config import load_vehicle
+        from gnt_fmu.files import dumps_json
         from gnt_fmu.results import read_csv
         from powertrain.config import load_powertrain
 
@@ -168,9 +172,10 @@ def run_point(job: PointJob) -> dict:
             row["error"] = result.message
         else:
             summary = summarize(result.final, result.initial)
-            row["kpis"] = compute_kpis(read_csv(csv_path), summary, load_vehicle(scenario.vehicle),
-                                       load_powertrain(scenario.powertrain), job.speed_tolerance, job.soc_min)
-            row["status"] = "ok"
+            kpis = compute_kpis(read_csv(csv_path), summary, load_vehicle(scenario.vehicle),
+                                load_powertrain(scenario.powertrain), job.speed_tolerance, job.soc_min)
+            dumps_json(kpis, "KPIs")            # a non-finite KPI fails the point, naming the KPI
+            row["kpis"], row["status"] = kpis, "ok"
     except Exception as exc:  # noqa: BLE001 - recorded, the study goes on
         row["error"] = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"
     row["wall_time_s"] = time.perf_counter() - start
@@ -194,7 +199,7 @@ class Store:
     def add(self, row: dict) -> None:
         self.db.execute("INSERT OR REPLACE INTO points VALUES (?, ?, ?, ?, ?, ?, ?)",
                         (row["id"], row["status"], row.get("error", ""), json.dumps(row["changes"], sort_keys=True),
-                         json.dumps(row.get("kpis", {})), row.get("wall_time_s", 0.0), time.time()))
+                         json.dumps(row.get("kpis", {}), allow_nan=False), row.get("wall_time_s", 0.0), time.time()))
         self.db.commit()
 
     def rows(self, ids=None) -> list[dict]:
@@ -312,8 +317,11 @@ def run_study(study_path, out_dir, workers: int | None = None, scheduler=None, p
 
     start = time.perf_counter()
     study = load_study(study_path)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    if workers is not None and workers < 1:
+        raise ConfigError([f"--workers = {workers}: must be >= 1"], what="study options")
+    folder = OutputFolder(out_dir, keep=STUDY_FILES).claim()
+    out = folder.path
+    folder.add(out / "results.sqlite")
     store = Store(out / "results.sqlite")
     try:
         finished = store.finished()
@@ -342,5 +350,5 @@ def run_study(study_path, out_dir, workers: int | None = None, scheduler=None, p
     if report:
         from .study_report import write_report
 
-        write_report(study, rows, out)
+        folder.add(*write_report(study, rows, out))
     return StudyRun(ran=ran, skipped=skipped, invalid=len(invalid), rows=rows, wall_time_s=time.perf_counter() - start)

@@ -360,14 +360,19 @@ def load_vehicle(path: str | Path) -> Vehicle:
 
 
 PRESET_DIR = Path(__file__).with_name("presets")
+NOT_VEHICLES = ("surfaces",)        # presets/ files that are not vehicles (the surface table)
+
+
+def preset_names() -> list[str]:
+    """Names of the shipped vehicle presets (file stems in ``gnt_fmu/presets``)."""
+    return sorted(p.stem for p in PRESET_DIR.glob("*.toml") if p.stem not in NOT_VEHICLES)
 
 
 def preset_path(name: str) -> Path:
     """Path of a shipped vehicle preset by name (file stem in ``gnt_fmu/presets``)."""
     path = PRESET_DIR / f"{name}.toml"
-    if not path.is_file():
-        names = sorted(p.stem for p in PRESET_DIR.glob("*.toml"))
-        raise ConfigError([f"preset {name!r}: not found (available: {', '.join(names)})"])
+    if name not in preset_names():
+        raise ConfigError([f"preset {name!r}: not found (available: {', '.join(preset_names())})"])
     return path
 
 

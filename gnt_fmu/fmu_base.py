@@ -9,16 +9,33 @@ not in the model description: ``STATUS_VR`` (Integer), ``TERMINATED_VR``
 (Integer, for ``fmi2GetBooleanStatus(fmi2Terminated)``) and ``TIME_VR`` (Real,
 the current time for ``fmi2GetRealStatus(fmi2LastSuccessfulTime)``).
 
-A subclass declares its variables in ``__init__`` (``_register``) and
-implements ``_build`` (validate parameters, create the model), ``_advance``
-(one communication step), ``_compute_outputs`` and the state hooks
-``_model_state`` / ``_restore_model_state``. Parameters are named by the key
-paths of the configuration file, whose raw dict is ``self._raw``.
+A subclass declares its variables in ``__init__`` (``_register_all``, with
+:class:`gnt_fmu.variables.Variable` declarations: unit, bounds, direct
+feedthrough) and implements ``_build`` (validate parameters, create the
+model), ``_advance`` (one communication step), ``_compute_outputs(u)`` and the
+state hooks ``_model_state`` / ``_restore_model_state``. Parameters are named
+by the key paths of the configuration file, whose raw dict is ``self._raw``.
+
+What the base guarantees for every FMU:
+
+* inputs are checked at ``fmi2DoStep`` (finite, within their declared
+  bounds): a bad one is an fmi2Error naming the input, its value and the
+  bound, and the step is not taken; parameters are checked the same way at
+  ``fmi2ExitInitializationMode``, before the model's own validation;
+* outputs are computed from the last *valid* inputs, so outputs without direct
+  feedthrough keep reading the last valid state, while reading an output that
+  depends directly on a bad input is an fmi2Error naming that input;
+* no call returns fmi2OK or fmi2Warning with a non-finite output: a step whose
+  outputs are not finite is undone (the state before it is restored) and is
+  an fmi2Error naming the outputs;
+* serialized states start with a header naming the FMU and its build tag; a
+  blob of another FMU or build, or garbage, is an fmi2Error saying so.
 """
 from __future__ import annotations
 
 import copy
 import functools
+import json
 import traceback
 from pathlib import Path
 
@@ -30,6 +47,7 @@ from .validation import get_key_path, set_key_path
 
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
 STATUS_VR, TERMINATED_VR, TIME_VR = 0x7FFFFFF0, 0x7FFFFFF1, 0x7FFFFFF2   # private, see module doc
+STATE_HEADER = b"gnt-fmu state 1 "      # serialized FMU states start with it (the shim checks it too)
 _KINDS = {"real": Real, "integer": Integer, "boolean": Boolean}
 
 
@@ -67,10 +85,13 @@ class ProjectSlave(Fmi2Slave):
         self._output_vrs: list[int] = []
         self._output_names: list[str] = []
         self._parameters: dict[int, str] = {}
+        self._declared: dict[int, object] = {}    # vr -> Variable (unit, bounds, feedthrough)
+        self._valid_inputs: list[float] = []      # the last input values that passed the checks
+        self._build_messages: list[str] | None = None   # what _build reported (while it runs)
 
     # ------------------------------------------------------------ variables
-    def _register(self, name, causality, kind="real", start=None, description=None) -> int:
-        """Register an input, output or parameter; returns its value reference."""
+    def _register(self, name, causality, kind="real", start=None, description=None, declared=None) -> int:
+        """Register an input, output or parameter (``declared``: its Variable); returns its value reference."""
         vr = len(self.vars)
         variability = {"input": Fmi2Variability.continuous if kind == "real" else Fmi2Variability.discrete,
                        "output": Fmi2Variability.continuous if kind == "real" else Fmi2Variability.discrete,
@@ -81,10 +102,13 @@ class ProjectSlave(Fmi2Slave):
                                             description=description, getter=lambda: self._values.get(vr),
                                             setter=lambda value: None), nested=False)
         self._kind[vr] = kind
+        if declared is not None:
+            self._declared[vr] = declared
         if start is not None:
             self._values[vr] = start
         if causality == "input":
             self._input_vrs.append(vr)
+            self._valid_inputs.append(start)
         elif causality == "output":
             self._output_vrs.append(vr)
             self._output_names.append(name)
@@ -96,15 +120,33 @@ class ProjectSlave(Fmi2Slave):
         """Register inputs and Real outputs (Variables), Boolean and Integer outputs ((name, text)),
         and parameters (Variables whose start comes from the configuration's key path)."""
         for v in inputs:
-            self._register(v.name, "input", start=0.0, description=v.description)
+            self._register(v.name, "input", start=0.0, description=v.description, declared=v)
         for v in outputs:
-            self._register(v if isinstance(v, str) else v.name, "output")
+            self._register(v if isinstance(v, str) else v.name, "output",
+                           declared=None if isinstance(v, str) else v)
         for name, _ in booleans:
             self._register(name, "output", kind="boolean")
         for name, _ in integers:
             self._register(name, "output", kind="integer")
         for var in parameters:
-            self._register(var.name, "parameter", start=self._parameter_start(var.name), description=var.description)
+            self._register(var.name, "parameter", start=self._parameter_start(var.name), description=var.description,
+                           declared=var)
+
+    def _bound_problems(self, vrs) -> list[str]:
+        """Every value of ``vrs`` that is not finite or lies beyond its declared bounds, as 'name = value: rule'."""
+        problems = []
+        for vr in vrs:
+            var, value = self._declared.get(vr), self._values.get(vr)
+            if var is None or not isinstance(value, float):
+                continue
+            unit = "" if var.unit == "1" else f" {var.unit}"
+            if not np.isfinite(value):
+                problems.append(f"{var.name} = {value}: must be finite")
+            elif var.min is not None and value < var.min:
+                problems.append(f"{var.name} = {value:g}{unit}: below its bound min = {var.min:g}{unit}")
+            elif var.max is not None and value > var.max:
+                problems.append(f"{var.name} = {value:g}{unit}: above its bound max = {var.max:g}{unit}")
+        return problems
 
     def _validated(self, factory, raw):
         """``factory(raw)``, or None after reporting every ConfigError problem as a parameter error."""
@@ -125,6 +167,8 @@ class ProjectSlave(Fmi2Slave):
         return status
 
     def _report(self, status: int, message: str) -> None:
+        if self._build_messages is not None:
+            self._build_messages.append(message)
         self._status = max(self._status, status)
         self.log(message, status=Fmi2Status(status))
 
@@ -135,6 +179,7 @@ class ProjectSlave(Fmi2Slave):
     def _get(self, call, kind, vrs, default):
         if self._outputs_dirty and self._phase != "instantiated":
             self._update_outputs()
+        self._report_bad_feedthrough(call, vrs)
         values, kinds = self._values, self._kind
         if all(kinds.get(vr) == kind for vr in vrs):
             return [values[vr] for vr in vrs]
@@ -154,6 +199,19 @@ class ProjectSlave(Fmi2Slave):
                 self._built = False             # rebuilt, and validated, from the new values
             self._values[vr] = value
         self._outputs_dirty = True
+
+    def _report_bad_feedthrough(self, call, vrs) -> None:
+        """An fmi2Error for each requested output that depends directly on an input breaking its rule."""
+        bad = {self._declared[vr].name: problem for vr, problem in
+               zip(self._input_vrs, (self._bound_problems([vr]) for vr in self._input_vrs)) if problem}
+        if not bad:
+            return
+        for vr in vrs:
+            var = self._declared.get(vr)
+            for name in getattr(var, "depends_on", ()) if vr in self._output_vrs else ():
+                if name in bad:
+                    self._report(ERROR, f"{call}: output {var.name} depends directly on input {bad[name][0]}; "
+                                        "the value returned is that of the last valid input")
 
     # ---------------------------------------------------------- get and set
     @guarded(lambda self, vrs: [0.0] * len(vrs))
@@ -218,11 +276,25 @@ class ProjectSlave(Fmi2Slave):
             self._report(ERROR, f"fmi2DoStep: currentCommunicationPoint = {current_time:.12g} s does not match "
                                 f"the FMU time {t_now:.12g} s")
             return True
-        if not step_size > 0:
-            self._report(ERROR, f"fmi2DoStep: communicationStepSize = {step_size:g} s: must be > 0")
+        if not (step_size > 0 and np.isfinite(step_size)):
+            self._report(ERROR, f"fmi2DoStep: communicationStepSize = {step_size:g} s: must be finite and > 0")
             return True
-        self._advance(current_time, step_size, [self._values[vr] for vr in self._input_vrs])
+        problems = self._bound_problems(self._input_vrs)
+        if problems:
+            for problem in problems:
+                self._report(ERROR, f"fmi2DoStep at t = {current_time:.9g} s: input {problem}; the step is not taken")
+            return True
+        self._valid_inputs = [self._values[vr] for vr in self._input_vrs]
+        before = self._model_state()
+        self._advance(current_time, step_size, list(self._valid_inputs))
         self._outputs_dirty = True
+        bad = self._non_finite_outputs()
+        if bad:
+            self._report(ERROR, f"fmi2DoStep at t = {current_time:.9g} s: the step gave non-finite outputs "
+                                f"({', '.join(bad[:6])}); the step is undone and not taken")
+            self._restore_model_state(before)
+            self._values[TIME_VR] = current_time
+            self._outputs_dirty = True
         return True
 
     @guarded(None)
@@ -238,38 +310,93 @@ class ProjectSlave(Fmi2Slave):
         return raw
 
     def _build_checked(self) -> bool:
-        self._built = self._build()
+        """Validate the parameters (the model's own rules, with its messages, then the declared
+        bounds for what those rules let through) and build the model; False after reporting."""
+        bounds = self._bound_problems(list(self._parameters))
+        self._build_messages = []
+        try:
+            with np.errstate(all="ignore"):
+                built = self._build()
+        except (ArithmeticError, ValueError):
+            if not bounds:                    # a bug, not a parameter beyond its bounds
+                raise
+            built = False
+        said, self._build_messages = self._build_messages, None
+        bounds = [p for p in bounds if not any(f"{p.split(' = ')[0]} =" in m for m in said)]
+        for problem in bounds:
+            self._report(ERROR, f"parameter {problem}")
+        self._built = bool(built) and not bounds
         self._outputs_dirty = True
         return self._built
 
     def _update_outputs(self) -> None:
+        """Outputs from the model's state and the last valid inputs (see the module doc)."""
         if not self._built and not self._build_checked():
             return
-        outputs = self._compute_outputs()
-        if outputs is None:
-            return
+        outputs = self._compute_outputs(list(self._valid_inputs))
         for vr, name in zip(self._output_vrs, self._output_names):
             self._values[vr] = outputs[name]
         self._outputs_dirty = False
+
+    def _non_finite_outputs(self) -> list[str]:
+        """Outputs (after an update) that are not finite, as 'name = value'."""
+        if self._outputs_dirty:
+            self._update_outputs()
+        return [f"{name} = {self._values[vr]}" for vr, name in zip(self._output_vrs, self._output_names)
+                if isinstance(self._values.get(vr), float) and not np.isfinite(self._values[vr])]
 
     # ---------------------------------------------------------- FMU state
     @guarded(dict)
     def _get_fmu_state(self):
         return {"values": {str(vr): v for vr, v in self._values.items()}, "phase": self._phase,
                 "start_time": self._start_time, "stop_time": None if np.isinf(self._stop_time) else self._stop_time,
-                "tolerance": self._tolerance, "model": self._model_state() if self._built else None}
+                "tolerance": self._tolerance, "valid_inputs": list(self._valid_inputs),
+                "model": self._model_state() if self._built else None}
 
     @guarded(None)
     def _set_fmu_state(self, state):
+        if "invalid" in state:                # from _fmu_state_from_bytes: not a state of this FMU
+            self._report(ERROR, f"fmi2SetFMUstate: {state['invalid']}; the state is unchanged")
+            return
         self._values = {int(vr): v for vr, v in state["values"].items()}
         self._start_time = state["start_time"]
         self._stop_time = np.inf if state["stop_time"] is None else state["stop_time"]
         self._tolerance = state["tolerance"]
         self._phase = state["phase"]
+        self._valid_inputs = list(state["valid_inputs"])
         self._built = False
         if state["model"] is not None and self._build_checked():
             self._restore_model_state(state["model"])
         self._outputs_dirty = True
+
+    # A serialized state is STATE_HEADER, the model identifier and the build tag on one line, then the
+    # state as JSON. pythonfmu calls these two on the class; an exception there would be fmi2Fatal and
+    # would destroy the instance, so decoding never raises: a blob that is not a state of this build
+    # decodes to {"invalid": reason}, which fmi2SetFMUstate reports as an fmi2Error. The shim checks
+    # the header itself at fmi2DeSerializeFMUstate (garbage is an fmi2Error there already).
+    @classmethod
+    def _state_header(cls) -> bytes:
+        tag = cls.__module__.rsplit("_", 1)[-1]        # generated modules are named <script>_<tag>
+        return STATE_HEADER + f"{cls.__name__} {tag}\n".encode()
+
+    @classmethod
+    def _fmu_state_to_bytes(cls, state) -> bytes:
+        return cls._state_header() + json.dumps(state).encode()
+
+    @classmethod
+    def _fmu_state_from_bytes(cls, data: bytes):
+        header = cls._state_header()
+        if not data.startswith(header):
+            first = data.split(b"\n", 1)[0][:80].decode(errors="replace")
+            return {"invalid": f"the {len(data)} bytes are not a state of this {cls.__name__} build "
+                               f"(expected a header {header.decode().strip()!r}, found {first!r})"}
+        try:
+            state = json.loads(data[len(header):].decode())
+            if not isinstance(state, dict) or not {"values", "phase", "model"} <= set(state):
+                raise ValueError("keys missing")
+            return state
+        except (ValueError, UnicodeDecodeError) as exc:
+            return {"invalid": f"the serialized state is damaged ({type(exc).__name__}: {exc})"}
 
     # ------------------------------------------------------------ hooks
     def _build(self) -> bool:                          # pragma: no cover - abstract
@@ -278,10 +405,12 @@ class ProjectSlave(Fmi2Slave):
     def _advance(self, current_time: float, step_size: float, inputs: list) -> None:   # pragma: no cover
         raise NotImplementedError
 
-    def _compute_outputs(self) -> dict | None:         # pragma: no cover
+    def _compute_outputs(self, u: list) -> dict:          # pragma: no cover
+        """Every output by name, from the model's state and the inputs ``u`` (valid, in input order)."""
         raise NotImplementedError
 
     def _model_state(self) -> dict:                    # pragma: no cover
+        """A snapshot of the model (JSON-ready, sharing nothing that later steps change)."""
         raise NotImplementedError
 
     def _restore_model_state(self, state: dict) -> None:   # pragma: no cover

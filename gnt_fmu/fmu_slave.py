@@ -17,7 +17,6 @@ from pythonfmu.default_experiment import DefaultExperiment
 from .config import vehicle_from_dict, vehicle_to_dict
 from .fmu_base import DISCARD, ERROR, TIME_VR, ProjectSlave
 from .integration import Tolerances, stepper_for
-from .model import input_problems
 from .slip import model_for
 from .variables import INPUTS, output_variables, parameter_variables
 
@@ -44,7 +43,7 @@ class GNTVehicleSlave(ProjectSlave):
         self._model = None
         self._stepper = None
         slip = self._raw["model"]["friction_model"] == "lugre"    # structural, fixed at build time
-        self._register_all(inputs=INPUTS, outputs=list(output_variables(n_segments, slip)),
+        self._register_all(inputs=INPUTS, outputs=list(output_variables(n_segments, slip).values()),
                            parameters=parameter_variables(n_segments, slip))
 
     # --------------------------------------------------------------- model
@@ -70,12 +69,6 @@ class GNTVehicleSlave(ProjectSlave):
         return True
 
     def _advance(self, current_time, step_size, u) -> None:
-        problems = input_problems(u)
-        if problems:
-            for problem in problems:
-                self._report(ERROR, f"fmi2DoStep at t = {current_time:.9g} s: input {problem}; "
-                                    "the step is not taken")
-            return
         try:
             jackknife = self._stepper.advance(current_time + step_size, u)
         except RuntimeError as exc:
@@ -87,10 +80,7 @@ class GNTVehicleSlave(ProjectSlave):
             self._report(DISCARD, jackknife.message + "; the simulation cannot continue")
             self._phase = "terminated"
 
-    def _compute_outputs(self):
-        u = [self._values[vr] for vr in self._input_vrs]
-        if input_problems(u):                   # reported by the next doStep; keep the last outputs
-            return None
+    def _compute_outputs(self, u):
         return self._model.outputs(self._stepper.x, u)
 
     def _model_state(self) -> dict:

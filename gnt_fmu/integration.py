@@ -33,8 +33,8 @@ class Tolerances:
         problems = []
         if not 0 < self.rtol < 1:
             problems.append(f"rtol = {self.rtol}: must be in (0, 1)")
-        if not self.atol > 0:
-            problems.append(f"atol = {self.atol}: must be > 0")
+        if not (self.atol > 0 and np.isfinite(self.atol)):
+            problems.append(f"atol = {self.atol}: must be finite and > 0")
         if self.method not in ("RK45", "DOP853", "Radau", "BDF", "LSODA", "RK23"):
             problems.append(f"method = {self.method!r}: must be one of RK45, DOP853, RK23, Radau, BDF, LSODA")
         if not self.max_step > 0:

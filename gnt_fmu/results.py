@@ -7,11 +7,11 @@ description, the vehicle file, tolerances and how the run ended.
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 
 import numpy as np
 
+from .files import write_json
 from .variables import INPUTS, output_variables
 
 
@@ -33,7 +33,7 @@ def write_csv(result, path: str | Path) -> Path:
 
 
 def write_metadata(result, path: str | Path, **run_info) -> Path:
-    """Sidecar JSON: units and descriptions per column, plus ``run_info``."""
+    """Sidecar JSON (strict): units and descriptions per column, plus ``run_info`` (JSON values)."""
     path = Path(path)
     n_segments = sum(1 for name in result.columns if name.startswith("psi"))
     described = {**output_variables(n_segments, slip="P_slip" in result.columns), **{v.name: v for v in INPUTS}}
@@ -47,8 +47,7 @@ def write_metadata(result, path: str | Path, **run_info) -> Path:
         "stats": result.stats,
         **run_info,
     }
-    path.write_text(json.dumps(meta, indent=2, default=str))
-    return path
+    return write_json(path, meta)
 
 
 def read_csv(path: str | Path) -> dict[str, np.ndarray]:

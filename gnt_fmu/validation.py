@@ -28,7 +28,8 @@ class ConfigError(ValueError):
 
 
 def fmt(value: Any) -> str:
-    if isinstance(value, float) and value.is_integer():
+    """A value as a message shows it: whole floats without '.0' (unless huge), strings quoted."""
+    if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:
         return str(int(value))
     return repr(value) if isinstance(value, str) else str(value)
 

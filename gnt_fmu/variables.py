@@ -36,13 +36,23 @@ _TORQUES = ("tau_r0", "tau_l0")
 _BRAKES = ("tau_brake_r0", "tau_brake_l0")
 _SLOPES = ("slope_x", "slope_y")
 
+# Physical bounds of the inputs (beyond them fmi2DoStep is an fmi2Error naming the input): no
+# drive or brake puts 1e5 N.m on a wheel, and a gradient of 10 is a slope of 84 degrees.
+TORQUE_MAX_NM = 1e5
+SLOPE_MAX = 10.0
 INPUTS = (
-    Variable("tau_r0", "N.m", "drive torque on the right tractor wheel (positive drives forward)"),
-    Variable("tau_l0", "N.m", "drive torque on the left tractor wheel (positive drives forward)"),
-    Variable("tau_brake_r0", "N.m", "friction-brake torque magnitude, right tractor wheel", min=0.0),
-    Variable("tau_brake_l0", "N.m", "friction-brake torque magnitude, left tractor wheel", min=0.0),
-    Variable("slope_x", "1", "extra terrain gradient dh/dx, added to the vehicle's height field"),
-    Variable("slope_y", "1", "extra terrain gradient dh/dy, added to the vehicle's height field"),
+    Variable("tau_r0", "N.m", "drive torque on the right tractor wheel (positive drives forward)",
+             min=-TORQUE_MAX_NM, max=TORQUE_MAX_NM),
+    Variable("tau_l0", "N.m", "drive torque on the left tractor wheel (positive drives forward)",
+             min=-TORQUE_MAX_NM, max=TORQUE_MAX_NM),
+    Variable("tau_brake_r0", "N.m", "friction-brake torque magnitude, right tractor wheel", min=0.0,
+             max=TORQUE_MAX_NM),
+    Variable("tau_brake_l0", "N.m", "friction-brake torque magnitude, left tractor wheel", min=0.0,
+             max=TORQUE_MAX_NM),
+    Variable("slope_x", "1", "extra terrain gradient dh/dx, added to the vehicle's height field",
+             min=-SLOPE_MAX, max=SLOPE_MAX),
+    Variable("slope_y", "1", "extra terrain gradient dh/dy, added to the vehicle's height field",
+             min=-SLOPE_MAX, max=SLOPE_MAX),
 )
 assert tuple(v.name for v in INPUTS) == INPUT_NAMES
 
@@ -120,24 +130,28 @@ def output_variables(n_segments: int, slip: bool = False) -> dict[str, Variable]
     return table
 
 
-_SEGMENT_PARAMETERS = (
-    ("a", "m", "CoM ahead of the axle midpoint", None),
-    ("b", "m", "half track (axle midpoint to wheel centre)", 0.0),
-    ("r", "m", "wheel radius", 0.0),
-    ("m", "kg", "body mass without the wheels", 0.0),
-    ("I", "kg.m2", "body yaw inertia about its CoM (wheel yaw inertia included)", 0.0),
-    ("m_w", "kg", "mass of one wheel", 0.0),
-    ("I_w", "kg.m2", "spin inertia of one wheel", 0.0),
-    ("Cd", "1", "aerodynamic drag coefficient", 0.0),
-    ("A", "m2", "frontal area", 0.0),
+_SEGMENT_PARAMETERS = (      # key, unit, description, physical bounds (min, max)
+    ("a", "m", "CoM ahead of the axle midpoint", -100.0, 100.0),
+    ("b", "m", "half track (axle midpoint to wheel centre)", 0.0, 100.0),
+    ("r", "m", "wheel radius", 0.0, 100.0),
+    ("m", "kg", "body mass without the wheels", 0.0, 1e6),
+    ("I", "kg.m2", "body yaw inertia about its CoM (wheel yaw inertia included)", 0.0, 1e8),
+    ("m_w", "kg", "mass of one wheel", 0.0, 1e5),
+    ("I_w", "kg.m2", "spin inertia of one wheel", 0.0, 1e6),
+    ("Cd", "1", "aerodynamic drag coefficient", 0.0, 100.0),
+    ("A", "m2", "frontal area", 0.0, 1e3),
 )
 
 
-_LUGRE_PARAMETERS = (
-    ("mu_s", "1", "static (peak) friction coefficient"), ("mu_c", "1", "Coulomb (sliding) friction coefficient"),
-    ("v_s_m_s", "m/s", "Stribeck velocity"), ("sigma0_per_m", "1/m", "bristle stiffness"),
-    ("sigma1_s_per_m", "s/m", "bristle damping"), ("sigma2_s_per_m", "s/m", "viscous slip friction"),
+_LUGRE_PARAMETERS = (       # key, unit, description, upper bound
+    ("mu_s", "1", "static (peak) friction coefficient", 10.0),
+    ("mu_c", "1", "Coulomb (sliding) friction coefficient", 10.0),
+    ("v_s_m_s", "m/s", "Stribeck velocity", 1e3), ("sigma0_per_m", "1/m", "bristle stiffness", 1e9),
+    ("sigma1_s_per_m", "s/m", "bristle damping", 1e6), ("sigma2_s_per_m", "s/m", "viscous slip friction", 1e6),
 )
+POSITION_MAX_M = 1e7           # 10 000 km from the origin
+ANGLE_MAX_RAD = 1e6            # headings accumulate over turns; 1e6 rad is 159 000 turns
+OMEGA_MAX_RAD_S = 1e3
 
 
 def parameter_variables(n_segments: int, slip: bool = False) -> list[Variable]:
@@ -147,29 +161,33 @@ def parameter_variables(n_segments: int, slip: bool = False) -> list[Variable]:
     params = []
     for i in range(n_segments):
         what = "tractor" if i == 0 else f"trailer {i}"
-        for key, unit, text, lower in _SEGMENT_PARAMETERS:
-            params.append(Variable(f"segment[{i}].{key}", unit, f"{what}: {text}", min=lower))
-    params += [Variable("environment.g", "m/s2", "gravitational acceleration", min=0.0),
-               Variable("environment.rho_air", "kg/m3", "air density", min=0.0)]
-    params += [Variable(f"terrain.mu_rr[{i}]", "1", f"rolling-resistance coefficient of segment {i}", min=0.0)
-               for i in range(n_segments)]
-    params += [Variable("terrain.slope[0]", "1", "constant terrain gradient dh/dx of the vehicle file"),
-               Variable("terrain.slope[1]", "1", "constant terrain gradient dh/dy of the vehicle file")]
-    params += [Variable("initial.x", "m", "initial x of the tractor axle midpoint"),
-               Variable("initial.y", "m", "initial y of the tractor axle midpoint")]
-    params += [Variable(f"initial.psi[{i}]", "rad", f"initial heading of segment {i}") for i in range(n_segments)]
-    params += [Variable("initial.omega_r0", "rad/s", "initial right tractor wheel spin rate"),
-               Variable("initial.omega_l0", "rad/s", "initial left tractor wheel spin rate")]
-    params += [Variable("model.jackknife_limit", "rad", "the run stops when any |beta_i| exceeds it", min=0.0),
-               Variable("model.v_eps_roll", "m/s", "width of the smooth sign of rolling resistance", min=0.0),
-               Variable("model.omega_eps_brake", "rad/s", "width of the smooth sign of the brakes", min=0.0),
-               Variable("model.v_eps_drag", "m/s", "epsilon of eq. 4.62 in the drag speed", min=0.0)]
+        for key, unit, text, lower, upper in _SEGMENT_PARAMETERS:
+            params.append(Variable(f"segment[{i}].{key}", unit, f"{what}: {text}", min=lower, max=upper))
+    params += [Variable("environment.g", "m/s2", "gravitational acceleration", min=0.0, max=100.0),
+               Variable("environment.rho_air", "kg/m3", "air density", min=0.0, max=100.0)]
+    params += [Variable(f"terrain.mu_rr[{i}]", "1", f"rolling-resistance coefficient of segment {i}", min=0.0,
+                        max=10.0) for i in range(n_segments)]
+    params += [Variable(f"terrain.slope[{k}]", "1", f"constant terrain gradient dh/d{axis} of the vehicle file",
+                        min=-SLOPE_MAX, max=SLOPE_MAX) for k, axis in enumerate("xy")]
+    params += [Variable(f"initial.{axis}", "m", f"initial {axis} of the tractor axle midpoint",
+                        min=-POSITION_MAX_M, max=POSITION_MAX_M) for axis in "xy"]
+    params += [Variable(f"initial.psi[{i}]", "rad", f"initial heading of segment {i}", min=-ANGLE_MAX_RAD,
+                        max=ANGLE_MAX_RAD) for i in range(n_segments)]
+    params += [Variable(f"initial.omega_{side}0", "rad/s", f"initial {name} tractor wheel spin rate",
+                        min=-OMEGA_MAX_RAD_S, max=OMEGA_MAX_RAD_S) for side, name in (("r", "right"), ("l", "left"))]
+    params += [Variable("model.jackknife_limit", "rad", "the run stops when any |beta_i| exceeds it", min=0.0,
+                        max=3.15),
+               Variable("model.v_eps_roll", "m/s", "width of the smooth sign of rolling resistance", min=0.0,
+                        max=100.0),
+               Variable("model.omega_eps_brake", "rad/s", "width of the smooth sign of the brakes", min=0.0,
+                        max=100.0),
+               Variable("model.v_eps_drag", "m/s", "epsilon of eq. 4.62 in the drag speed", min=0.0, max=100.0)]
     if slip:
-        params += [Variable(f"terrain.lugre.{key}", unit, f"LuGre {text} outside every terrain area", min=0.0)
-                   for key, unit, text in _LUGRE_PARAMETERS]
+        params += [Variable(f"terrain.lugre.{key}", unit, f"LuGre {text} outside every terrain area", min=0.0,
+                            max=upper) for key, unit, text, upper in _LUGRE_PARAMETERS]
     params += [Variable("integrator.rtol", "1", "relative tolerance of the integration (DOP853; LSODA for "
                         "the LuGre model; the master's tolerance is used when it is tighter)", min=0.0, max=1.0),
-               Variable("integrator.atol", "1", "absolute tolerance of the integration", min=0.0)]
+               Variable("integrator.atol", "1", "absolute tolerance of the integration", min=0.0, max=1e3)]
     return params
 
 

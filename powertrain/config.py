@@ -130,44 +130,89 @@ class Powertrain:
     name: str = ""
 
 
-_RULES = {
-    "motor": {"Ra_ohm": "> 0", "La_H": "> 0", "kt_Nm_per_A": "> 0", "V_brush_V": ">= 0", "I_brush_A": "> 0",
-              "T_coulomb_Nm": ">= 0", "b_viscous_Nm_s": ">= 0", "w_coulomb_rad_s": "> 0", "I_max_A": "> 0"},
-    "gearbox": {"ratio": "> 0", "eta_forward": "fraction", "eta_backward": "fraction"},
-    "chopper": {"R_on_ohm": ">= 0", "f_sw_Hz": ">= 0", "t_sw_s": ">= 0", "duty_max": "fraction", "I_max_A": "> 0",
-                "P_quiescent_W": ">= 0", "tau_current_s": "> 0"},
-    "battery": {"capacity_Ah": "> 0", "R0_ohm": ">= 0", "R1_ohm": ">= 0", "C1_F": "> 0", "R2_ohm": ">= 0",
-                "C2_F": "> 0", "coulombic_efficiency": "fraction", "soc_min": "unit", "soc_max": "unit",
-                "soc_initial": "unit", "V_cell_min_V": "> 0", "V_cell_max_V": "> 0", "I_discharge_max_A": "> 0",
-                "I_charge_max_A": ">= 0", "soc_taper_start": "unit"},
-    "lumped": {"eta_battery": "fraction", "eta_inverter": "fraction", "eta_motor": "fraction",
-               "eta_transmission": "fraction", "eta_regen": "unit", "torque_max_Nm": "> 0", "power_max_W": "> 0"},
+@dataclass(frozen=True)
+class Key:
+    """One scalar key of the powertrain file: SI unit (FMI spelling), rule, upper bound, description.
+
+    The one declaration of the key: validation, the FMU parameters (unit, min,
+    max, description) and the docs read it. ``rule``: '> 0', '>= 0', 'fraction'
+    (0 < x <= 1) or 'unit' (0 <= x <= 1); ``max``: the physical bound above
+    which a value is an input error.
+    """
+
+    unit: str
+    rule: str
+    max: float
+    description: str
+
+    min: float = 0.0           # every powertrain constant is >= 0 (the rule may say > 0)
+
+
+_FRACTION = ("1", "fraction", 1.0)
+KEYS = {
+    "motor": {"Ra_ohm": Key("Ohm", "> 0", 1e3, "armature resistance"),
+              "La_H": Key("H", "> 0", 10.0, "armature inductance"),
+              "kt_Nm_per_A": Key("N.m/A", "> 0", 100.0, "torque constant (= back-EMF constant in SI)"),
+              "V_brush_V": Key("V", ">= 0", 1e3, "brush voltage drop at large current"),
+              "I_brush_A": Key("A", "> 0", 1e5, "current over which the brush drop rises"),
+              "T_coulomb_Nm": Key("N.m", ">= 0", 1e4, "Coulomb friction at the motor shaft"),
+              "b_viscous_Nm_s": Key("N.m.s/rad", ">= 0", 1e4, "viscous friction at the motor shaft"),
+              "w_coulomb_rad_s": Key("rad/s", "> 0", 1e5, "speed over which the Coulomb friction rises"),
+              "I_max_A": Key("A", "> 0", 1e5, "motor current limit")},
+    "gearbox": {"ratio": Key("1", "> 0", 1e4, "motor speed / wheel speed"),
+                "eta_forward": Key(*_FRACTION, "efficiency when the motor drives the wheel"),
+                "eta_backward": Key(*_FRACTION, "efficiency when the wheel drives the motor")},
+    "chopper": {"R_on_ohm": Key("Ohm", ">= 0", 1e3, "conduction path resistance"),
+                "f_sw_Hz": Key("Hz", ">= 0", 1e8, "switching frequency"),
+                "t_sw_s": Key("s", ">= 0", 1.0, "switching transition time (on + off)"),
+                "duty_max": Key(*_FRACTION, "largest duty cycle, |motor voltage| / bus voltage"),
+                "I_max_A": Key("A", "> 0", 1e5, "chopper current limit"),
+                "P_quiescent_W": Key("W", ">= 0", 1e6, "gate drivers and logic"),
+                "tau_current_s": Key("s", "> 0", 10.0, "closed-loop current time constant")},
+    "battery": {"capacity_Ah": Key("A.h", "> 0", 1e5, "cell capacity"),
+                "R0_ohm": Key("Ohm", ">= 0", 1e3, "cell series resistance"),
+                "R1_ohm": Key("Ohm", ">= 0", 1e3, "cell resistance of the first RC pair"),
+                "C1_F": Key("F", "> 0", 1e9, "cell capacitance of the first RC pair"),
+                "R2_ohm": Key("Ohm", ">= 0", 1e3, "cell resistance of the second RC pair (0: none)"),
+                "C2_F": Key("F", "> 0", 1e9, "cell capacitance of the second RC pair"),
+                "coulombic_efficiency": Key(*_FRACTION, "charge stored per charge put in"),
+                "soc_min": Key("1", "unit", 1.0, "lowest allowed state of charge"),
+                "soc_max": Key("1", "unit", 1.0, "highest allowed state of charge"),
+                "soc_initial": Key("1", "unit", 1.0, "state of charge at the start"),
+                "V_cell_min_V": Key("V", "> 0", 1e3, "lowest allowed cell voltage"),
+                "V_cell_max_V": Key("V", "> 0", 1e3, "highest allowed cell voltage"),
+                "I_discharge_max_A": Key("A", "> 0", 1e6, "pack discharge current limit"),
+                "I_charge_max_A": Key("A", ">= 0", 1e6, "pack charge current limit"),
+                "soc_taper_start": Key("1", "unit", 1.0, "SOC from which the charge acceptance falls to 0")},
+    "lumped": {"eta_battery": Key(*_FRACTION, "battery efficiency"),
+               "eta_inverter": Key(*_FRACTION, "inverter efficiency"),
+               "eta_motor": Key(*_FRACTION, "motor efficiency"),
+               "eta_transmission": Key(*_FRACTION, "transmission efficiency"),
+               "eta_regen": Key("1", "unit", 1.0, "share of the braking power that reaches the battery"),
+               "torque_max_Nm": Key("N.m", "> 0", 1e6, "largest torque at the wheel"),
+               "power_max_W": Key("W", "> 0", 1e9, "largest power per wheel")},
 }
+TOP_KEYS = {"P_aux_W": Key("W", ">= 0", 1e9, "constant accessory load")}
+OCV_KEY = Key("V", "> 0", 1e3, "cell open-circuit voltage")          # battery.ocv_V[k]
 _DEFAULTS = {"battery": {"R2_ohm": 0.0, "C2_F": 1.0}}
 
 
-def _checked(problems, path, value, rule):
-    if rule == "fraction":             # an efficiency or duty: (0, 1]
-        v = number(problems, path, value, "> 0")
-        if v is not None and v > 1:
-            problems.append(f"{path} = {fmt(v)}: must be <= 1")
-            return None
-        return v
-    if rule == "unit":                 # a state of charge or share: [0, 1]
-        v = number(problems, path, value, ">= 0")
-        if v is not None and v > 1:
-            problems.append(f"{path} = {fmt(v)}: must be <= 1")
-            return None
-        return v
-    return number(problems, path, value, rule)
+def _checked(problems, path, value, key: Key):
+    """``value`` against the key's rule and upper bound; None after appending the problem."""
+    rule = {"fraction": "> 0", "unit": ">= 0"}.get(key.rule, key.rule)
+    v = number(problems, path, value, rule)
+    if v is not None and v > key.max:
+        problems.append(f"{path} = {fmt(v)}: must be <= {fmt(key.max)}")
+        return None
+    return v
 
 
 def _section(problems, raw, name, extra=()):
     data = table(problems, raw, name)
-    rules = _RULES[name]
-    unknown_keys(problems, f"{name}.", data, (*rules, *extra))
+    keys = KEYS[name]
+    unknown_keys(problems, f"{name}.", data, (*keys, *extra))
     values = {}
-    for key, rule in rules.items():
+    for key, declared in keys.items():
         if key not in data:
             if key in _DEFAULTS.get(name, {}):
                 values[key] = _DEFAULTS[name][key]
@@ -175,7 +220,7 @@ def _section(problems, raw, name, extra=()):
             problems.append(f"{name}.{key}: missing (required)")
             values[key] = None
             continue
-        values[key] = _checked(problems, f"{name}.{key}", data[key], rule)
+        values[key] = _checked(problems, f"{name}.{key}", data[key], declared)
     return data, values
 
 
@@ -189,6 +234,9 @@ def _battery(problems, raw) -> Battery | None:
     soc = number_list(problems, "battery.ocv_soc", data.get("ocv_soc"), None, ">= 0", each="point")
     ocv = number_list(problems, "battery.ocv_V", data.get("ocv_V"), len(soc) if soc else None, "> 0",
                       each="ocv_soc point")
+    if ocv is not None:
+        ocv = [_checked(problems, f"battery.ocv_V[{k}]", v, OCV_KEY) for k, v in enumerate(ocv)]
+        ocv = None if None in ocv else ocv
     if soc is not None and (len(soc) < 2 or np.any(np.diff(soc) <= 0)):
         problems.append(f"battery.ocv_soc = {fmt(soc)}: must be strictly increasing with >= 2 points")
     if ocv is not None and np.any(np.diff(ocv) < 0):
@@ -248,7 +296,7 @@ def powertrain_from_dict(raw: dict, name: str = "") -> Powertrain:
     if mode not in MODES:
         problems.append(f"mode = {fmt(mode)}: must be one of {', '.join(MODES)}")
         mode = "physical"
-    aux = number(problems, "P_aux_W", raw.get("P_aux_W", 0.0), ">= 0")
+    aux = _checked(problems, "P_aux_W", raw.get("P_aux_W", 0.0), TOP_KEYS["P_aux_W"])
     _, gear = _section(problems, raw, "gearbox")
     battery = _battery(problems, raw)
     motor = chopper = emap = lumped = None

@@ -8,7 +8,6 @@ episode as a warning; it never stops the simulation.
 from __future__ import annotations
 
 import copy
-import math
 
 import numpy as np
 from pythonfmu.default_experiment import DefaultExperiment
@@ -55,11 +54,6 @@ class PowertrainSlave(ProjectSlave):
         return True
 
     def _advance(self, current_time, step_size, u) -> None:
-        bad = [f"{v.name} = {value}: must be finite" for v, value in zip(INPUTS, u) if not math.isfinite(value)]
-        if bad:
-            for problem in bad:
-                self._report(ERROR, f"fmi2DoStep at t = {current_time:.9g} s: input {problem}; the step is not taken")
-            return
         model = self._model
         n_messages = len(model.messages)
         try:
@@ -72,7 +66,7 @@ class PowertrainSlave(ProjectSlave):
             self._report(WARNING, message)
         self._values[TIME_VR] = model.t
 
-    def _compute_outputs(self):
+    def _compute_outputs(self, u):
         out = self._model.outputs()
         out["regen_limited"] = bool(out["regen_limited"])
         out["torque_limited"] = bool(out["torque_limited"])
@@ -82,7 +76,7 @@ class PowertrainSlave(ProjectSlave):
     def _model_state(self) -> dict:
         m = self._model
         plan = m.plan
-        return {"t": m.t, "x": m.x.tolist(), "omega": list(m.omega), "e_lost": m.e_lost, "stored0": m.stored0,
+        return {"t": m.t, "x": m.x.tolist(), "omega": list(m.omega), "e_lost": dict(m.e_lost), "stored0": m.stored0,
                 "active": sorted(m._active), "plan": {"i_ref": plan.i_ref, "braking": plan.braking,
                                                       "tau_brake": plan.tau_brake, "cause": plan.cause,
                                                       "tau_wheel": getattr(plan, "tau_wheel", [0.0, 0.0])}}

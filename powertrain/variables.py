@@ -1,19 +1,26 @@
 """Inputs, outputs and parameters of Powertrain.fmu, with units (one table for the FMU and docs).
 
 Parameter names are the key paths of the powertrain file (``motor.Ra_ohm``,
-``battery.ocv_V[3]``); their unit comes from the key's suffix.
+``battery.ocv_V[3]``); unit, bounds and description come from the key's
+declaration (:data:`powertrain.config.KEYS`).
 """
 from __future__ import annotations
 
 from gnt_fmu.variables import Variable
 
+from .config import KEYS, OCV_KEY, TOP_KEYS, Key
 from .control import REGEN_LIMITS
 
+# Physical bounds of the inputs: a ground vehicle's wheel never spins at 1000 rad/s (165 m/s on a
+# 0.165 m wheel) and no drive delivers 1e5 N.m at a wheel; beyond them fmi2DoStep is an fmi2Error.
+OMEGA_MAX_RAD_S = 1e3
+TORQUE_MAX_NM = 1e5
 INPUTS = (
-    Variable("omega_r0", "rad/s", "right wheel spin rate (from the vehicle)"),
-    Variable("omega_l0", "rad/s", "left wheel spin rate (from the vehicle)"),
-    Variable("tau_cmd_r", "N.m", "torque requested at the right wheel (negative = braking when moving forward)"),
-    Variable("tau_cmd_l", "N.m", "torque requested at the left wheel"),
+    Variable("omega_r0", "rad/s", "right wheel spin rate (from the vehicle)", min=-OMEGA_MAX_RAD_S, max=OMEGA_MAX_RAD_S),
+    Variable("omega_l0", "rad/s", "left wheel spin rate (from the vehicle)", min=-OMEGA_MAX_RAD_S, max=OMEGA_MAX_RAD_S),
+    Variable("tau_cmd_r", "N.m", "torque requested at the right wheel (negative = braking when moving forward)",
+             min=-TORQUE_MAX_NM, max=TORQUE_MAX_NM),
+    Variable("tau_cmd_l", "N.m", "torque requested at the left wheel", min=-TORQUE_MAX_NM, max=TORQUE_MAX_NM),
 )
 
 REAL_OUTPUTS = (
@@ -53,19 +60,6 @@ INTEGER_OUTPUTS = (("cause_r", "limit acting on the right drive (0 none, 1 speed
                                "current, 4 charge acceptance, 5 SOC ceiling, 11-16 drive limits)"),
                    ("cause_l", "limit acting on the left drive (codes as cause_r)"))
 
-_SUFFIX_UNITS = (("_Nm_per_A", "N.m/A"), ("_Nm_s", "N.m.s/rad"), ("_rad_s", "rad/s"), ("_ohm", "Ohm"),
-                 ("_Nm", "N.m"), ("_Ah", "A.h"), ("_Hz", "Hz"), ("_H", "H"), ("_F", "F"), ("_V", "V"),
-                 ("_A", "A"), ("_W", "W"), ("_s", "s"))
-
-
-def unit_of(key: str) -> str:
-    name = key.split(".")[-1].split("[")[0]
-    for suffix, unit in _SUFFIX_UNITS:
-        if name.endswith(suffix):
-            return unit
-    return "1"
-
-
 _USED = {"physical": ("motor", "gearbox", "chopper", "battery"), "map": ("gearbox", "battery"),
          "lumped": ("lumped", "battery")}
 _UNUSED_IN_LUMPED = ("R0_ohm", "R1_ohm", "C1_F", "R2_ohm", "C2_F", "coulombic_efficiency")
@@ -78,7 +72,7 @@ def parameter_variables(raw: dict) -> list[Variable]:
     and an efficiency map.
     """
     mode = raw.get("mode", "physical")
-    params = [Variable("P_aux_W", "W", "constant accessory load", min=0.0)]
+    params = [_declared("P_aux_W", TOP_KEYS["P_aux_W"])]
     for section in _USED[mode]:
         for key, value in raw.get(section, {}).items():
             path = f"{section}.{key}"
@@ -86,12 +80,16 @@ def parameter_variables(raw: dict) -> list[Variable]:
                 continue                       # structural: pack topology and the OCV grid
             if mode == "lumped" and key in _UNUSED_IN_LUMPED:
                 continue
-            if isinstance(value, list):
-                params += [Variable(f"{path}[{k}]", unit_of(key), f"{section} {key} at ocv_soc[{k}]", min=0.0)
-                           for k in range(len(value))]
+            if key == "ocv_V":
+                params += [_declared(f"{path}[{k}]", OCV_KEY, f" at ocv_soc[{k}]") for k in range(len(value))]
             else:
-                params.append(Variable(path, unit_of(key), f"{section} {key.replace('_', ' ')}"))
+                params.append(_declared(path, KEYS[section][key]))
     params += [Variable("integrator.rtol", "1", "relative tolerance (the master's is used when tighter)",
                         min=0.0, max=1.0),
-               Variable("integrator.atol", "1", "absolute tolerance", min=0.0)]
+               Variable("integrator.atol", "1", "absolute tolerance", min=0.0, max=1e3)]
     return params
+
+
+def _declared(path: str, key: Key, suffix: str = "") -> Variable:
+    return Variable(path, key.unit, f"{path.split('.')[0] if '.' in path else 'powertrain'}: {key.description}{suffix}",
+                    min=key.min, max=key.max)

@@ -42,3 +42,29 @@ def make_vehicle(n_trailers: int, **kwargs):
 def rng():
     return np.random.default_rng(20261213)
 
+
+
+# ------------------------------------------------------------------ FMUs, built once per test run
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory):
+    """GNTVehicle.fmu of G1T and G2T, built with the contract command."""
+    from fmu_helpers import build_with_cli
+
+    return build_with_cli(tmp_path_factory, "gnt_fmu.fmu_cli", ("G1T", "G2T"), "GNTVehicle.fmu")
+
+
+@pytest.fixture(scope="session")
+def pt_fmus(tmp_path_factory):
+    """Powertrain.fmu of husky_24V and lumped_chain, built with the contract command."""
+    from fmu_helpers import build_with_cli
+
+    return build_with_cli(tmp_path_factory, "powertrain.cli", ("husky_24V", "lumped_chain"), "Powertrain.fmu")
+
+
+@pytest.fixture(scope="session")
+def driver_fmu(tmp_path_factory):
+    """Driver.fmu of the default scenario's driver."""
+    from cosim.scenario import load_scenario
+    from gnt_fmu_build.driver_fmu import build_driver
+
+    return build_driver(load_scenario().driver, tmp_path_factory.mktemp("driver"))

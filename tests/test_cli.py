@@ -68,7 +68,7 @@ def test_bad_vehicle_file_is_reported_with_key_value_and_rule(tmp_path):
 
 
 @pytest.mark.parametrize("expr, message", [
-    ("foo(t)", "--tau-r = 'foo(t)': cannot evaluate at t = 0 (NameError"),
+    ("foo(t)", "--tau-r = 'foo(t)': 'foo' is not allowed (not a listed numpy function)"),
     ("1 +", "--tau-r = '1 +': not a number, a CSV file or a valid expression"),
     ("missing.csv", "--tau-r = 'missing.csv': file not found"),
 ])

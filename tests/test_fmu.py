@@ -10,15 +10,9 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmu_helpers import LoggedFMU, build_with_cli, relative_difference, step_torques
+from fmu_helpers import LoggedFMU, relative_difference, step_torques
 from gnt_fmu import load_vehicle
 from gnt_fmu.simulation import simulate
-
-
-@pytest.fixture(scope="session")
-def fmus(tmp_path_factory):
-    """G1T and G2T FMUs built with the contract command."""
-    return build_with_cli(tmp_path_factory, "gnt_fmu.fmu_cli", ("G1T", "G2T"), "GNTVehicle.fmu")
 
 
 @pytest.fixture
@@ -194,7 +188,7 @@ def status_of(call):
 @pytest.mark.parametrize("inputs, message", [
     ({"tau_r0": math.nan}, "input tau_r0 = nan: must be finite"),
     ({"tau_l0": math.inf}, "input tau_l0 = inf: must be finite"),
-    ({"tau_brake_r0": -1.0}, "input tau_brake_r0 = -1 N.m: must be >= 0"),
+    ({"tau_brake_r0": -1.0}, "input tau_brake_r0 = -1 N.m: below its bound min = 0 N.m"),
 ])
 def test_bad_inputs_return_error_with_message_even_with_logging_off(g1t, inputs, message):
     g1t.initialize()

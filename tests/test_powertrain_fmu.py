@@ -7,13 +7,8 @@ import subprocess
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmu_helpers import LoggedFMU, build_with_cli, fmi_sim_executable
+from fmu_helpers import LoggedFMU, fmi_sim_executable
 from powertrain import PowertrainModel, load_powertrain
-
-
-@pytest.fixture(scope="module")
-def pt_fmus(tmp_path_factory):
-    return build_with_cli(tmp_path_factory, "powertrain.cli", ("husky_24V", "lumped_chain"), "Powertrain.fmu")
 
 
 def profile(t):

@@ -36,6 +36,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "fmi2Functions.h"
 
@@ -77,6 +78,7 @@ typedef struct {
 } Wrapper;
 
 static Wrapper W;
+static char model_identifier[256];      /* from this library's file name: <id>.so */
 static int python_started_here = 0;
 static int live_instances = 0;
 static int any_dead = 0;                /* a wrapper instance failed fatally: never unload it */
@@ -170,10 +172,42 @@ static int read_config(const char *resources, char *libpython, char *executable,
 #define LOAD_PY(name) typeof(&name) p_##name = (typeof(&name))dlsym(py, #name); \
     if (p_##name == NULL) { snprintf(load_error, sizeof load_error, "%s: no symbol %s", libpython, #name); return 0; }
 
-static int start_python(const char *resources) {
-    if (dlsym(RTLD_DEFAULT, "Py_IsInitialized") != NULL) return 1;   /* a Python host, or started before */
+/* "3.11.7" -> 3, 11 */
+static int major_minor(const char *version, int *major, int *minor) {
+    return sscanf(version ? version : "", "%d.%d", major, minor) == 2;
+}
+
+/* A Python host: its interpreter must be the minor version the FMU was built for (the FMU's
+   packages and the wrapper run in it). Checked before anything is loaded. */
+static int check_host_python(const char *resources) {
     char libpython[PATH_MAX] = "", executable[PATH_MAX] = "", version[64] = "";
     if (!read_config(resources, libpython, executable, version)) return 0;
+    const char *(*host_version)(void) = (const char *(*)(void))dlsym(RTLD_DEFAULT, "Py_GetVersion");
+    int want_major, want_minor, have_major, have_minor;
+    if (host_version == NULL || !major_minor(version, &want_major, &want_minor)) return 1;
+    if (!major_minor(host_version(), &have_major, &have_minor)) return 1;
+    if (want_major != have_major || want_minor != have_minor) {
+        snprintf(load_error, sizeof load_error,
+                 "this process runs Python %d.%d (%.12s), but the FMU was built for Python %d.%d (%s, "
+                 "resources/gnt_fmu_python.txt): load it from a Python %d.%d host, or from a non-Python host",
+                 have_major, have_minor, host_version(), want_major, want_minor, version, want_major, want_minor);
+        return 0;
+    }
+    return 1;
+}
+
+static int start_python(const char *resources) {
+    if (dlsym(RTLD_DEFAULT, "Py_IsInitialized") != NULL)    /* a Python host, or started before */
+        return python_started_here || check_host_python(resources);
+    char libpython[PATH_MAX] = "", executable[PATH_MAX] = "", version[64] = "";
+    if (!read_config(resources, libpython, executable, version)) return 0;
+    if (access(executable, X_OK) != 0) {   /* else Python starts without its prefix and finds no packages */
+        snprintf(load_error, sizeof load_error,
+                 "the Python executable %s (resources/gnt_fmu_python.txt, or $GNT_FMU_PYTHON) does not exist "
+                 "or is not executable: install the Python the FMU was built with there, or set GNT_FMU_PYTHON",
+                 executable);
+        return 0;
+    }
     void *py = dlopen(libpython, RTLD_NOW | RTLD_GLOBAL);
     if (py == NULL) {
         snprintf(load_error, sizeof load_error,
@@ -183,8 +217,8 @@ static int start_python(const char *resources) {
     }
     LOAD_PY(Py_GetVersion)
     int want_major = 0, want_minor = 0, have_major = -1, have_minor = -1;
-    sscanf(version, "%d.%d", &want_major, &want_minor);
-    sscanf(p_Py_GetVersion(), "%d.%d", &have_major, &have_minor);
+    major_minor(version, &want_major, &want_minor);
+    major_minor(p_Py_GetVersion(), &have_major, &have_minor);
     if (want_major != have_major || want_minor != have_minor) {   /* the C API is stable within a minor */
         snprintf(load_error, sizeof load_error, "%s is Python %.20s, the FMU was built for Python %d.%d",
                  libpython, p_Py_GetVersion(), want_major, want_minor);
@@ -244,6 +278,9 @@ static int load_wrapper(const char *resources) {
     }
     const char *base = strrchr(info.dli_fname, '/');
     base = base ? base + 1 : info.dli_fname;
+    snprintf(model_identifier, sizeof model_identifier, "%s", base);
+    char *dot = strrchr(model_identifier, '.');
+    if (dot) *dot = '\0';
     char path[PATH_MAX];
     snprintf(path, sizeof path, "%s/../binaries/linux64/%s", resources, base);
     size_t n = strlen(path);
@@ -486,8 +523,19 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte b
     return checked(inst, W.SerializeFMUstate(inst->inner, state, bytes, size));
 }
 
+/* Every state this FMU serializes starts with "gnt-fmu state 1 <modelIdentifier> <build tag>\n" (the
+   slave writes it; the slave also checks the build tag). Anything else is refused here, before the
+   wrapper (which would turn the slave's failure into fmi2Fatal and drop the instance). */
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state) {
     INSTANCE(c)
+    char header[320];
+    int n = snprintf(header, sizeof header, "gnt-fmu state 1 %s ", model_identifier);
+    if (bytes == NULL || size < (size_t)n || memcmp(bytes, header, (size_t)n) != 0) {
+        report(&inst->user, inst->instance_name, fmi2Error, "fmi2DeSerializeFMUstate: the %zu bytes are not a "
+               "state serialized by a %s FMU (they do not start with '%s'); no state was created", size,
+               model_identifier, header);
+        return fmi2Error;
+    }
     return checked(inst, W.DeSerializeFMUstate(inst->inner, bytes, size, state));
 }
 

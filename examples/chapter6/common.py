@@ -21,13 +21,14 @@ from gnt_fmu.results import read_csv  # noqa: E402
 def run_case(scenario_name: str, out_dir: Path, changes: dict | None = None, plots: bool = True):
     """Co-simulate ``HERE/scenario_name`` (with ``changes``, see cosim.variants) into ``out_dir``.
 
-    Returns (results columns as arrays, summary dict); the standard plots of
-    ``gnt-cosim run`` are written to ``out_dir`` too.
+    Returns (results columns as arrays, summary dict); the co-simulation's own
+    files (results.csv, summary.json, the standard plots of ``gnt-cosim run``)
+    go to ``out_dir/cosim``, a variant's files to ``out_dir/scenario``.
     """
     path = HERE / scenario_name
     if changes:
         path = write_variant(path, changes, out_dir / "scenario")
-    run = run_scenario(load_scenario(path), out_dir, progress=False, plots=plots)
+    run = run_scenario(load_scenario(path), out_dir / "cosim", progress=False, plots=plots)
     if not run.result.completed:
         raise SystemExit(f"{scenario_name}: {run.result.message}")
     return read_csv(run.results_csv), run.summary
