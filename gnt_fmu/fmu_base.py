@@ -181,6 +181,12 @@ class ProjectSlave(Fmi2Slave):
             self._update_outputs()
         self._report_bad_feedthrough(call, vrs)
         values, kinds = self._values, self._kind
+        missing = [vr for vr in vrs if kinds.get(vr) == kind and vr not in values]
+        if missing:                   # outputs never computed: before initialization, or invalid parameters
+            self._report(ERROR, f"{call}: {', '.join(self._declared_name(vr) for vr in missing[:5])}"
+                                f"{' ...' if len(missing) > 5 else ''} not available: the model is not built "
+                                f"({'before fmi2EnterInitializationMode' if self._phase == 'instantiated' else 'its parameters are invalid, see the earlier messages'})")
+            return [values.get(vr, default) for vr in vrs]
         if all(kinds.get(vr) == kind for vr in vrs):
             return [values[vr] for vr in vrs]
         return self._unknown(call, vrs, [values.get(vr, default) if kinds.get(vr) == kind else default
@@ -199,6 +205,11 @@ class ProjectSlave(Fmi2Slave):
                 self._built = False             # rebuilt, and validated, from the new values
             self._values[vr] = value
         self._outputs_dirty = True
+
+    def _declared_name(self, vr: int) -> str:
+        var = self._declared.get(vr)
+        return var.name if var is not None else self._output_names[self._output_vrs.index(vr)] \
+            if vr in self._output_vrs else str(vr)
 
     def _report_bad_feedthrough(self, call, vrs) -> None:
         """An fmi2Error for each requested output that depends directly on an input breaking its rule."""

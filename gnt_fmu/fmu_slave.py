@@ -16,7 +16,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 from .config import vehicle_from_dict, vehicle_to_dict
 from .fmu_base import DISCARD, ERROR, TIME_VR, ProjectSlave
-from .integration import Tolerances, stepper_for
+from .integration import Tolerances, WorkLimitError, stepper_for
 from .slip import model_for
 from .variables import INPUTS, output_variables, parameter_variables
 
@@ -71,6 +71,10 @@ class GNTVehicleSlave(ProjectSlave):
     def _advance(self, current_time, step_size, u) -> None:
         try:
             jackknife = self._stepper.advance(current_time + step_size, u)
+        except WorkLimitError as exc:          # the state is unchanged: other inputs or steps may go on
+            self._report(ERROR, f"fmi2DoStep at t = {current_time:.9g} s: {exc}; the step is not taken "
+                                "(try shorter communication steps)")
+            return
         except RuntimeError as exc:
             self._report(ERROR, f"fmi2DoStep at t = {current_time:.9g} s: {exc}")
             self._phase = "terminated"

@@ -82,21 +82,41 @@ def _jackknife_event(model):
     return margin
 
 
+class WorkLimitError(RuntimeError):
+    """The integration of one step needed more right-hand-side evaluations than allowed."""
+
+
+# An FMU's doStep must return in bounded time whatever its (in-bounds) inputs: DOP853 hands a step to
+# LSODA once it has spent STIFF_SWITCH_RHS evaluations on it (a brake holding the vehicle, or a tiny
+# smoothing width, makes the rolling model stiff: eigenvalues of -tau_b / (omega_eps I) reach -1e8),
+# and a step that needs more than MAX_RHS_PER_STEP evaluations in all is refused.
+STIFF_SWITCH_RHS = 20_000
+MAX_RHS_PER_STEP = 300_000
+
+
 def advance(model, x0: np.ndarray, t0: float, t1: float, inputs: Callable[[float], np.ndarray],
-            tolerances: Tolerances = Tolerances(), t_eval: np.ndarray | None = None) -> Segment:
+            tolerances: Tolerances = Tolerances(), t_eval: np.ndarray | None = None,
+            max_rhs: int | None = None) -> Segment:
     """Integrate ``model`` from ``(t0, x0)`` to ``t1`` [s].
 
     ``inputs(t)`` returns the input vector (see :data:`gnt_fmu.model.INPUT_NAMES`).
     ``t_eval`` are the sample times to return (default: only ``t1``). Raises
     :class:`gnt_fmu.model.InputError` for an input that breaks its rule (checked
-    at every evaluation, never integrated) and ``RuntimeError`` if the
-    integrator fails (the message says why).
+    at every evaluation, never integrated), :class:`WorkLimitError` after
+    ``max_rhs`` right-hand-side evaluations (None: no limit) and
+    ``RuntimeError`` if the integrator fails (the message says why).
     """
     x0 = np.asarray(x0, dtype=float)
     if t1 <= t0:
         return Segment(t=np.array([t0]), x=x0[None, :].copy())
     events = [_jackknife_event(model)] if model.n_segments > 1 else None
+    calls = [0]
+
     def rhs(t, x):
+        calls[0] += 1
+        if max_rhs is not None and calls[0] > max_rhs:
+            raise WorkLimitError(f"the integration from t = {t0:.6g} s to {t1:.6g} s needed more than {max_rhs} "
+                                 f"right-hand-side evaluations (stopped at t = {t:.6g} s)")
         u = inputs(t)
         check_inputs(u, t)
         return model.rhs(t, x, u)
@@ -199,15 +219,21 @@ class Stepper:
         """Integrate to ``t_target`` [s] with inputs ``u`` held constant.
 
         Returns None, or the :class:`Jackknife` at which it stopped (the state
-        is then left at the jackknife). Raises ``RuntimeError`` if the
-        integrator fails.
+        is then left at the jackknife). A step on which DOP853 spends more than
+        :data:`STIFF_SWITCH_RHS` evaluations is redone by LSODA from its start
+        (:meth:`_stiff_step`). Raises ``RuntimeError`` if the integrator fails,
+        :class:`WorkLimitError` (the state unchanged) if even LSODA needs more
+        than :data:`MAX_RHS_PER_STEP` evaluations.
         """
         u = tuple(float(v) for v in u)
         if self._solver is None or u != self.u or self._solver.t < self.t:
             self._start(u)
         solver = self._solver
+        t_start, x_start, n_start = self.t, self.x.copy(), self.n_rhs
         if self._pending is None:
             while solver.t < t_target:
+                if self.n_rhs - n_start > STIFF_SWITCH_RHS:
+                    return self._stiff_step(t_start, x_start, t_target, u)
                 message = solver.step()
                 self._dense = None
                 if solver.status == "failed":
@@ -223,6 +249,22 @@ class Stepper:
             return jackknife
         self.x = self._interpolate(t_target)
         self.t = float(t_target)
+        return None
+
+    def _stiff_step(self, t_start: float, x_start: np.ndarray, t_target: float, u: tuple) -> Jackknife | None:
+        """The step from ``t_start`` again with LSODA (the next step restarts DOP853 at its end)."""
+        u_array = np.array(u)
+        try:
+            seg = advance(self.model, x_start, t_start, t_target, lambda t: u_array,
+                          replace(self.tolerances, method="LSODA"), max_rhs=MAX_RHS_PER_STEP)
+        except RuntimeError:
+            self.t, self.x, self._solver, self._pending = t_start, x_start, None, None
+            raise
+        self.n_rhs += seg.n_rhs
+        self.t, self.x = float(seg.t[-1]), seg.x[-1].copy()
+        self._solver, self._pending, self._dense = None, None, None
+        if seg.jackknife is not None:
+            return replace(seg.jackknife, state=self.x.copy())
         return None
 
     def get_state(self) -> dict:
@@ -290,7 +332,8 @@ class RestartingStepper:
     def advance(self, t_target: float, u) -> Jackknife | None:
         """Integrate to ``t_target`` [s] with ``u`` held; returns a :class:`Jackknife` or None."""
         u = np.array([float(v) for v in u])
-        seg = advance(self.model, self.x, self.t, float(t_target), lambda t: u, self.tolerances)
+        seg = advance(self.model, self.x, self.t, float(t_target), lambda t: u, self.tolerances,
+                      max_rhs=MAX_RHS_PER_STEP)
         self.n_rhs += seg.n_rhs
         self.t, self.x = float(seg.t[-1]), seg.x[-1].copy()
         if seg.jackknife is not None:

@@ -68,3 +68,20 @@ def driver_fmu(tmp_path_factory):
     from gnt_fmu_build.driver_fmu import build_driver
 
     return build_driver(load_scenario().driver, tmp_path_factory.mktemp("driver"))
+
+
+@pytest.fixture(scope="session")
+def lugre_fmu(tmp_path_factory):
+    """GNTVehicle.fmu of a G2T with LuGre slip on pavement (mu_rr 0.01), and its vehicle file."""
+    from gnt_fmu import load_vehicle
+    from gnt_fmu.config import vehicle_to_dict, vehicle_toml
+    from gnt_fmu_build.gnt_vehicle import build_gnt_vehicle
+
+    raw = vehicle_to_dict(load_vehicle("G2T"))
+    raw["model"]["friction_model"] = "lugre"
+    raw["terrain"].pop("lugre")
+    raw["terrain"].update(surface="pavement", mu_rr=0.01)
+    out = tmp_path_factory.mktemp("lugre")
+    path = out / "g2t_lugre.toml"
+    path.write_text(vehicle_toml(raw))
+    return build_gnt_vehicle(path, out / "fmu")

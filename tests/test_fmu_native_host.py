@@ -95,3 +95,15 @@ def test_rust_host_reports_a_missing_libpython(fmi_sim, g2t_fmu, tmp_path):
                           env=clean_env(GNT_FMU_LIBPYTHON=str(tmp_path / "libpython-missing.so")))
     assert proc.returncode == 1
     assert "cannot load the Python runtime" in proc.stdout + proc.stderr
+
+
+def test_rust_host_names_a_missing_python_executable(fmi_sim, g2t_fmu, tmp_path):
+    """The interpreter of resources/gnt_fmu_python.txt (here overridden) does not exist: the log names
+    that path instead of failing later with "No module named 'numpy'"."""
+    missing = tmp_path / "gone" / "bin" / "python3"
+    proc, _ = run_fmi_sim(fmi_sim, g2t_fmu, tmp_path, t_end=0.1, step=0.01,
+                          env=clean_env(GNT_FMU_PYTHON=str(missing)))
+    output = proc.stdout + proc.stderr
+    assert proc.returncode == 1
+    assert f"the Python executable {missing}" in output and "does not exist" in output
+    assert "No module named" not in output
