@@ -11,7 +11,7 @@ import copy
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from gnt_fmu.fmu_base import ERROR, TIME_VR, ProjectSlave
+from gnt_fmu.fmu_base import TIME_VR, ProjectSlave
 from gnt_fmu.variables import Variable
 
 from .driver import Driver
