@@ -8,6 +8,7 @@
 #     .hosts/python-other with fmpy, numpy and scipy from PyPI, made from the first python3.X on
 #     PATH or under pyenv whose minor version differs from .venv's. Where the machine has none, the
 #     test skips and names the missing Python.
+#  3. valgrind (Debian), for the exit-time memory check, when missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 here=scripts
@@ -56,5 +57,10 @@ install_other_python() {
   echo "setup-hosts: no Python 3 of a minor version other than $ours found; the version-mismatch test will skip" >&2
 }
 
+install_valgrind() {          # the exit-time use-after-free test runs a Python host under memcheck
+  command -v valgrind >/dev/null 2>&1 || bash "$here/apt-install.sh" valgrind
+}
+
 install_fmi_sim
 install_other_python
+install_valgrind

@@ -12,6 +12,11 @@ pick_python() {
   echo "error: Python >= 3.11 not found on PATH (tried python3.11, python3.12, python3.13, python3)" >&2
   return 1
 }
+# the FMU builds compile a C shim: a C compiler (cc or gcc, with the C library headers)
+if ! command -v cc >/dev/null 2>&1 && ! command -v gcc >/dev/null 2>&1; then
+  echo "setup: no C compiler found: installing Debian's gcc" >&2
+  bash scripts/apt-install.sh gcc libc6-dev
+fi
 if [ ! -x .venv/bin/python ]; then
   PY=$(pick_python)
   echo "setup: creating .venv with $($PY --version)" >&2
