@@ -70,11 +70,12 @@ class DriverSlave(ProjectSlave):
 
     def _compute_outputs(self, u):
         d = self._driver
-        if self._command is None:
+        command = self._command
+        if command is None:               # before the first step: from the inputs as they are set now
             v, w, x, y, psi = u
-            self._command = d.command(v, x, y, psi, w)
+            command = d.command(v, x, y, psi, w)
         v_ref, _ = d.reference_speed(d.state.time, d.state.distance)
-        return {"tau_cmd_r": self._command[0], "tau_cmd_l": self._command[1], "v_ref": v_ref,
+        return {"tau_cmd_r": command[0], "tau_cmd_l": command[1], "v_ref": v_ref,
                 "distance": d.state.distance, "cycle_done": bool(d.state.finished)}
 
     def _model_state(self) -> dict:

@@ -204,6 +204,8 @@ class ProjectSlave(Fmi2Slave):
                     continue
                 self._built = False             # rebuilt, and validated, from the new values
             self._values[vr] = value
+            if vr in self._input_vrs and not self._bound_problems([vr]):   # feedthrough sees it at once
+                self._valid_inputs[self._input_vrs.index(vr)] = value
         self._outputs_dirty = True
 
     def _declared_name(self, vr: int) -> str:

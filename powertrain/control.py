@@ -58,7 +58,14 @@ class Plan:
     braking: list = field(default_factory=lambda: [False, False])
     tau_brake: list = field(default_factory=lambda: [0.0, 0.0])    # N m, friction-brake magnitude
     cause: list = field(default_factory=lambda: [NONE, NONE])
-    lost: dict = field(default_factory=lambda: {c: 0.0 for c in REGEN_LIMITS})   # W lost to each limit
+    # W of regenerative wheel power each limit took, per wheel: it becomes friction-brake power, so
+    # sum over limits of lost_wheel[s] = tau_brake[s] |omega[s]| (a wheel held at standstill: the speed floor)
+    lost_wheel: list = field(default_factory=lambda: [{c: 0.0 for c in REGEN_LIMITS} for _ in range(2)])
+
+    @property
+    def lost(self) -> dict:
+        """W lost to each limit, both wheels."""
+        return {c: self.lost_wheel[0][c] + self.lost_wheel[1][c] for c in REGEN_LIMITS}
 
     @property
     def regen_limited(self) -> bool:
@@ -118,9 +125,10 @@ def make_plan(pt, pack, omega, tau_cmd, soc: float, v1: float, v2: float) -> Pla
     for s, x in enumerate(weights):
         held.i_ref[s] = x * held.i_ref[s] + (1.0 - x) * moving.i_ref[s]
         held.tau_brake[s] = x * held.tau_brake[s] + (1.0 - x) * moving.tau_brake[s]
+        held.lost_wheel[s] = {c: x * held.lost_wheel[s][c] + (1.0 - x) * moving.lost_wheel[s][c]
+                              for c in REGEN_LIMITS}       # blended as the brake torque is
         if x < 0.5:
             held.braking[s], held.cause[s] = moving.braking[s], moving.cause[s]
-    held.lost = {c: max(held.lost[c], moving.lost[c]) for c in held.lost}
     return held
 
 
@@ -152,14 +160,13 @@ def _make_plan(pt, pack, omega, tau_cmd, soc, v1, v2, hold) -> Plan:
         else:
             sign[s] = math.copysign(1.0, i_req) if i_req != 0 else 1.0
             a = abs(i_req)
-            v_room = c.duty_max * emf - m.kt_Nm_per_A * abs(w_m) * (1.0 if i_req * w_m >= 0 else -1.0) - m.V_brush_V
-            bounds = ((DRIVE_MOTOR_CURRENT, m.I_max_A), (DRIVE_CHOPPER_CURRENT, c.I_max_A),
-                      (DRIVE_VOLTAGE, max(v_room, 0.0) / m.Ra_ohm))
+            bounds = ((DRIVE_MOTOR_CURRENT, m.I_max_A), (DRIVE_CHOPPER_CURRENT, c.I_max_A),   # at the EMF: the
+                      (DRIVE_VOLTAGE, duty_current_bound(c.duty_max * emf, w_m, sign[s], m)))  # sag comes later
         for cause, bound in bounds:
             if a > bound:
                 if braking:
-                    plan.lost[cause] += (_regen_wheel_torque(a, sign[s], w_m, m, g)
-                                         - _regen_wheel_torque(bound, sign[s], w_m, m, g)) * abs(w)
+                    plan.lost_wheel[s][cause] += (_regen_wheel_torque(a, sign[s], w_m, m, g)
+                                                  - _regen_wheel_torque(bound, sign[s], w_m, m, g)) * abs(w)
                 plan.cause[s] = cause            # the tightest (last) cut is the one that binds
                 a = bound
         magnitude[s] = a
@@ -186,17 +193,17 @@ def _make_plan(pt, pack, omega, tau_cmd, soc, v1, v2, hold) -> Plan:
         if soc <= b.soc_min:
             scale, cause = 0.0, SOC_FLOOR
         else:
-            def discharge_ok(s):
-                v, i, feasible = pack.terminal(emf, *bus_draw(pt, currents(scale_drive=s), omega))
-                return feasible and i <= b.I_discharge_max_A and v >= pack.V_min
-            scale = _scale(discharge_ok)
-            v, i, _ = pack.terminal(emf, *bus_draw(pt, currents(scale_drive=1.0), omega))
-            cause = DISCHARGE_LIMIT if i > b.I_discharge_max_A else VOLTAGE_FLOOR
+            def terminal(s):
+                return pack.terminal(emf, *bus_draw(pt, currents(scale_drive=s), omega))
+
+            scale, cause = tightest_discharge_limit(lambda s: terminal(s)[2] and terminal(s)[1] <= b.I_discharge_max_A,
+                                                    lambda s: terminal(s)[2] and terminal(s)[0] >= pack.V_min)
         if scale < 1.0:
             for s in (0, 1):
                 if not plan.braking[s] and magnitude[s] > 0:
                     magnitude[s] *= scale
                     plan.cause[s] = cause
+    _limit_duty_on_the_loaded_bus(plan, magnitude, sign, omega, pt, pack, emf, currents)
     plan.i_ref = currents()
     if soc <= b.soc_min:                     # an empty pack is flagged even without a drive request
         for s in (0, 1):
@@ -210,7 +217,43 @@ def _make_plan(pt, pack, omega, tau_cmd, soc, v1, v2, hold) -> Plan:
             w_m = g.ratio * omega[s]
             delivered = abs(wheel_torque(motor_torque(plan.i_ref[s], w_m, m), w_m, g))
             plan.tau_brake[s] = max(abs(tau_cmd[s]) - delivered, 0.0)
+            if hold[s]:                      # held at standstill: all brake power, lost to the speed floor
+                plan.lost_wheel[s][SPEED_FLOOR] = plan.tau_brake[s] * abs(omega[s])
     return plan
+
+
+def duty_current_bound(v_max: float, w_m: float, sign: float, motor) -> float:
+    """Largest current magnitude [A] of sign ``sign`` that a motor voltage of at most ``v_max`` [V] holds
+    at motor speed ``w_m``, with the full brush drop (the rule of the overspeed cause as well)."""
+    back_emf = motor.kt_Nm_per_A * abs(w_m) * (1.0 if sign * w_m >= 0 else -1.0)
+    return max(v_max - back_emf - motor.V_brush_V, 0.0) / motor.Ra_ohm
+
+
+def tightest_discharge_limit(current_ok, voltage_ok) -> tuple[float, int]:
+    """(scale of the drive currents, cause) for the battery's discharge current and voltage floor:
+    the limit that allows the smaller scale binds (an infeasible load is the voltage floor's)."""
+    by_current, by_voltage = _scale(current_ok), _scale(voltage_ok)
+    return (by_current, DISCHARGE_LIMIT) if by_current < by_voltage else (by_voltage, VOLTAGE_FLOOR)
+
+
+def _limit_duty_on_the_loaded_bus(plan, magnitude, sign, omega, pt, pack, emf, currents) -> None:
+    """The bridge applies at most duty_max times the terminal voltage, which sags under the load: each
+    driving current becomes the fixed point a = min(request, bound(V_bus(a))) (the bound falls as the
+    currents, and the sag, grow; the iteration contracts by about R0 / Ra)."""
+    m, g, c = pt.motor, pt.gearbox, pt.chopper
+    driving = [s for s in (0, 1) if not plan.braking[s] and magnitude[s] > 0.0]
+    requested = list(magnitude)
+    for _ in range(100):
+        v_bus = pack.terminal(emf, *bus_draw(pt, currents(), omega))[0]
+        change = 0.0
+        for s in driving:
+            a = min(requested[s], duty_current_bound(c.duty_max * v_bus, g.ratio * omega[s], sign[s], m))
+            change, magnitude[s] = max(change, abs(a - magnitude[s])), a
+        if change <= 1e-13 * max(1.0, *requested):
+            break
+    for s in driving:
+        if magnitude[s] < requested[s] * (1.0 - 1e-12):
+            plan.cause[s] = DRIVE_VOLTAGE
 
 
 def _cut_regen(plan, magnitude, sign, omega, pt, scale, cause):
@@ -218,7 +261,8 @@ def _cut_regen(plan, magnitude, sign, omega, pt, scale, cause):
     for s in (0, 1):
         if plan.braking[s] and magnitude[s] > 0:
             w_m = g.ratio * omega[s]
-            plan.lost[cause] += (_regen_wheel_torque(magnitude[s], sign[s], w_m, m, g)
-                                 - _regen_wheel_torque(magnitude[s] * scale, sign[s], w_m, m, g)) * abs(omega[s])
+            plan.lost_wheel[s][cause] += (_regen_wheel_torque(magnitude[s], sign[s], w_m, m, g)
+                                          - _regen_wheel_torque(magnitude[s] * scale, sign[s], w_m, m, g)
+                                          ) * abs(omega[s])
             magnitude[s] *= scale
             plan.cause[s] = cause

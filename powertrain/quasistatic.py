@@ -121,11 +121,11 @@ class QuasiStaticDrive:
             elif magnitude < abs(cmd):
                 plan.cause[s] = control.MOTOR_CURRENT if braking else control.DRIVE_MOTOR_CURRENT
                 if braking:
-                    plan.lost[control.MOTOR_CURRENT] += (abs(cmd) - magnitude) * abs(w)
+                    plan.lost_wheel[s][control.MOTOR_CURRENT] += (abs(cmd) - magnitude) * abs(w)
             if braking and pt.mode == "map" and magnitude > 0:
                 w_m = pt.gearbox.ratio * w
                 if self._efficiency(motor_torque_for(-np.sign(w) * magnitude, w, pt.gearbox), w_m) <= 0:
-                    plan.lost[control.SPEED_FLOOR] += magnitude * abs(w)
+                    plan.lost_wheel[s][control.SPEED_FLOOR] += magnitude * abs(w)
                     plan.cause[s] = control.SPEED_FLOOR
                     magnitude = 0.0
             torques[s] = np.sign(cmd) * magnitude
@@ -144,17 +144,19 @@ class QuasiStaticDrive:
             if factor < 1.0:
                 for s in (0, 1):
                     if plan.braking[s] and torques[s]:
-                        plan.lost[cause] += abs(torques[s]) * (1 - factor) * abs(omega[s])
+                        plan.lost_wheel[s][cause] += abs(torques[s]) * (1 - factor) * abs(omega[s])
                         plan.cause[s] = cause if plan.cause[s] == control.NONE else plan.cause[s]
                 torques = scaled(True, factor)
         if any(not plan.braking[s] and torques[s] for s in (0, 1)):
             if soc <= b.soc_min:
                 factor, cause = 0.0, control.SOC_FLOOR
             else:
-                def ok(f):
-                    v, i, feasible = self._battery(self._load(scaled(False, f), omega), soc, v1, v2)
-                    return feasible and i <= b.I_discharge_max_A and v >= pack.V_min
-                factor, cause = control._scale(ok), control.DISCHARGE_LIMIT
+                def terminal(f):
+                    return self._battery(self._load(scaled(False, f), omega), soc, v1, v2)
+
+                factor, cause = control.tightest_discharge_limit(
+                    lambda f: terminal(f)[2] and terminal(f)[1] <= b.I_discharge_max_A,
+                    lambda f: terminal(f)[2] and terminal(f)[0] >= pack.V_min)
             if factor < 1.0:
                 for s in (0, 1):
                     if not plan.braking[s] and torques[s]:
@@ -168,6 +170,8 @@ class QuasiStaticDrive:
         for s in (0, 1):
             if plan.braking[s]:
                 plan.tau_brake[s] = max(abs(tau_cmd[s]) - abs(torques[s]), 0.0)
+                if abs(omega[s]) <= control.STANDSTILL_RAD_S and tau_cmd[s] < 0.0:    # held: the speed floor's
+                    plan.lost_wheel[s][control.SPEED_FLOOR] = plan.tau_brake[s] * abs(omega[s])
         return plan
 
     def point(self, x, omega, plan) -> Point:

@@ -45,6 +45,15 @@ def rng():
 
 
 # ------------------------------------------------------------------ FMUs, built once per test run
+FMU_FIXTURES = ("fmus", "pt_fmus", "driver_fmu", "lugre_fmu")
+
+
+def pytest_collection_modifyitems(items):
+    """Mark every test that uses a built FMU ``fmu`` (the mutation run deselects them: an FMU carries
+    its own copy of the sources)."""
+    for item in items:
+        if any(name in getattr(item, "fixturenames", ()) for name in FMU_FIXTURES):
+            item.add_marker(pytest.mark.fmu)
 @pytest.fixture(scope="session")
 def fmus(tmp_path_factory):
     """GNTVehicle.fmu of G1T and G2T, built with the contract command."""

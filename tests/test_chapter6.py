@@ -67,13 +67,71 @@ def test_decelerating_downhill_run_regenerates():
 
 
 def test_g2t_aerodynamic_drag_case():
-    """Section 6.4: G2T, rho 1, Cd 1, A 0.5 per body, 5 s from rest: drag about 2.8 N at the end."""
+    """Section 6.4: G2T, rho 1, Cd 1, A 0.5 per body, 5 s from rest: drag about 2.8 N at the end.
+
+    Straight line, so M dv/dt = F - c v^2 with c = 3 x 1/2 rho Cd A: v = sqrt(F/c) tanh(t sqrt(F c) / M)
+    and x = (M/c) ln cosh(t sqrt(F c) / M). The drag power against each body's speed taken from its
+    sampled position (cubic spline), P_useful against dKE/dt of the samples."""
+    from scipy.interpolate import CubicSpline
+
     vehicle = make_vehicle(2, Cd=1.0, A=0.5, rho_air=1.0)
     res = simulate(vehicle, 1.0, 1.0, t_end=5.0, dt_out=0.05)
+    t = res.time
+    force, c, mass = 2 * 1.0 / R, 3 * 0.5 * 1.0 * 1.0 * 0.5, 3 * MV
+    rate = math.sqrt(force * c) / mass
+    # measured at 7498880: 3.3e-8 m/s and 8.5e-8 m off the closed form (which ignores the 1e-3 m/s
+    # regularisation of eq. 4.62); without drag v(5 s) would be 2.00 m/s
+    assert np.abs(res["v0"] - math.sqrt(force / c) * np.tanh(rate * t)).max() < 3e-7
+    assert np.abs(res["x0"] - (mass / c) * np.log(np.cosh(rate * t))).max() < 1e-6
+    p_drag = sum(0.5 * 1.0 * 1.0 * 0.5 * np.hypot(CubicSpline(t, res[f"x{i}"])(t, 1),
+                                                   CubicSpline(t, res[f"y{i}"])(t, 1)) ** 3 for i in range(3))
+    assert np.abs(p_drag - res["P_drag"]).max() < 2e-6 * res["P_drag"].max()        # measured 1.6e-7
+    dke = CubicSpline(t, res["KE"])(t, 1)
+    assert np.abs(dke - res["P_useful"]).max() < 2e-6 * res["P_useful"].max()        # measured 2.5e-7
+    e_drag = CubicSpline(t, p_drag).antiderivative()(t)
+    assert res["E_drag"][-1] == pytest.approx(e_drag[-1], rel=2e-6)                 # 6.877 J; measured 2.7e-7
     v_end = res["v0"][-1]
     drag_end = res["P_drag"][-1] / v_end
-    assert drag_end == pytest.approx(3 * 0.5 * 1.0 * 1.0 * 0.5 * v_end ** 2, rel=1e-6)   # 1/2 rho Cd A v^2 x 3
-    assert drag_end == pytest.approx(2.8, rel=0.1)
+    assert drag_end == pytest.approx(c * v_end ** 2, rel=1e-6)                       # 2.746 N
+    assert drag_end == pytest.approx(2.8, rel=0.1)                                   # the text's number
     assert (res["P_useful"][1:] < res["P_mech"][1:]).all()
+    # the definition P_useful = P_mech - P_drag (flat, no rolling resistance, no brake), beside the above
     assert res["P_mech"][-1] - res["P_useful"][-1] == pytest.approx(res["P_drag"][-1], rel=1e-9)
     assert np.diff(res["P_drag"]).min() >= 0                    # grows with speed
+
+
+def test_differential_torque_turns_right():
+    """Section 6.2.4 (b), pure rolling: G3T with 0.10 N m right and 0.11 N m left for 25 s turns
+    clockwise. The default run (DOP853, rtol 1e-8) against LSODA at rtol 1e-12 (another method
+    family): the end pose is the reference of tests/test_cosim_scenarios.py (-87.58 deg, -6.989 m)
+    and of the README; no side slip at any axle, and without losses KE = E_mech."""
+    from scipy.interpolate import CubicSpline
+
+    from gnt_fmu import load_vehicle
+    from gnt_fmu.integration import Tolerances
+
+    vehicle = load_vehicle("G3T")
+    res = simulate(vehicle, 0.10, 0.11, t_end=25.0, dt_out=0.05)
+    ref = simulate(vehicle, 0.10, 0.11, t_end=25.0, dt_out=0.05,
+                   tolerances=Tolerances(method="LSODA", rtol=1e-12, atol=1e-13))
+    assert res.completed and ref.completed
+    for i in range(4):                                 # measured 1.5e-10 m and 1.5e-12 rad at 7498880
+        assert np.abs(res[f"x{i}"] - ref[f"x{i}"]).max() < 1e-8
+        assert np.abs(res[f"y{i}"] - ref[f"y{i}"]).max() < 1e-8
+        assert np.abs(res[f"psi{i}"] - ref[f"psi{i}"]).max() < 1e-9
+    # values at t = 25 s, measured at 7498880 (both integrators agree to 1e-10 on them)
+    assert math.degrees(ref["psi0"][-1]) == pytest.approx(-87.584999, abs=1e-5)
+    assert ref["y0"][-1] == pytest.approx(-6.9892035, abs=1e-6)
+    assert ref["x0"][-1] == pytest.approx(5.6812106, abs=1e-6)
+    assert [math.degrees(ref[f"beta{i}"][-1]) for i in (1, 2, 3)] == pytest.approx([-2.64372, -2.72059, -2.80179],
+                                                                                    abs=1e-5)
+    # invariants: no side slip at any axle (velocity from the sampled positions), energy without losses
+    t = res.time
+    for i in range(4):
+        vx, vy = CubicSpline(t, res[f"x{i}"])(t, 1), CubicSpline(t, res[f"y{i}"])(t, 1)
+        psi = res[f"psi{i}"]
+        lateral = -vx * np.sin(psi) + vy * np.cos(psi)
+        assert np.abs(lateral).max() < 5e-7 * np.hypot(vx, vy).max()           # measured 4.4e-8
+    assert np.abs(res["KE"] - res["E_mech"]).max() < 1e-12 * res["E_mech"][-1]   # measured 1.2e-15
+    yaw_rate = R * (res["omega_r0"] - res["omega_l0"]) / (2 * 0.24)               # w0 = r (wr - wl) / 2b
+    assert np.abs(CubicSpline(t, res["psi0"])(t, 1) - yaw_rate).max() < 5e-6 * np.abs(yaw_rate).max()  # 6.2e-7

@@ -1,14 +1,83 @@
 """The co-simulation as a user runs it: gnt-cosim run on a short scenario, summary keys,
-energy closure across the system, a failing FMU mid-run, and the coupling schemes."""
+energy closure across the system, a failing FMU mid-run, and the coupling schemes.
+
+Regression values are marked as such: measured on commit 7498880 (``git rev-parse --short HEAD``)
+on this machine; the runs are deterministic (bit-identical from run to run), so their tolerances
+(rel 1e-6) only leave room for rounding differences of another numpy/scipy build."""
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from gnt_fmu.results import read_csv
+
+# ------------------------------------------------------------------ energy accounts of a run
+# Every loss power is >= 0 at every output sample, and every energy integral never decreases.
+LOSS_POWERS = ("powertrain.P_loss_motor", "powertrain.P_loss_chopper", "powertrain.P_loss_gear",
+               "powertrain.P_loss_batt", "powertrain.P_aux", "gnt.P_drag", "gnt.P_roll", "gnt.P_brake",
+               "gnt.P_input", "gnt.P_regen", "gnt.P_slip")
+ENERGY_INTEGRALS = ("powertrain.E_loss_motor", "powertrain.E_loss_chopper", "powertrain.E_loss_gear",
+                    "powertrain.E_loss_batt", "powertrain.E_aux", "powertrain.E_regen_batt", "gnt.E_drag",
+                    "gnt.E_roll", "gnt.E_brake", "gnt.E_regen", "gnt.E_slip", "powertrain.E_lost_speed_floor",
+                    "powertrain.E_lost_motor_current", "powertrain.E_lost_chopper_current",
+                    "powertrain.E_lost_charge_limit", "powertrain.E_lost_soc_ceiling")
+# The two sides of the balance, each closed within its own FMU (one ODE each): the powertrain's
+# battery energy goes to the wheels, its losses and its stored energy; the vehicle's wheel work goes
+# to kinetic and potential energy and its dissipation. What is left between them is the coupling.
+POWERTRAIN_SINKS = ("powertrain.E_wheel", "powertrain.E_loss_motor", "powertrain.E_loss_chopper",
+                    "powertrain.E_loss_gear", "powertrain.E_loss_batt", "powertrain.E_aux", "powertrain.E_stored")
+VEHICLE_SINKS = ("gnt.E_drag", "gnt.E_roll", "gnt.E_brake", "gnt.E_slip", "gnt.E_bristle")
+SUMMARY_TERMS = {"loss_motor_J": "powertrain.E_loss_motor", "loss_chopper_J": "powertrain.E_loss_chopper",
+                 "loss_gear_J": "powertrain.E_loss_gear", "loss_battery_J": "powertrain.E_loss_batt",
+                 "loss_aux_J": "powertrain.E_aux", "loss_drag_J": "gnt.E_drag", "loss_rolling_J": "gnt.E_roll",
+                 "loss_brake_J": "gnt.E_brake", "E_stored_J": "powertrain.E_stored", "E_batt_J": "powertrain.E_batt",
+                 "E_regen_batt_J": "powertrain.E_regen_batt", "distance_m": "driver.distance"}
+
+
+def energy_accounts(r: dict) -> dict:
+    """The balances of a results table, computed here independently of cosim/summary.py.
+
+    ``closure_J``: battery energy minus every sink of both FMUs at the end (the system closure);
+    ``vehicle_J`` / ``powertrain_J``: the largest residual of each FMU's own balance over the run
+    (a term left out of an FMU's accounts, or a wrong one, shows there at its full size)."""
+    ke, pe = r["gnt.KE"] - r["gnt.KE"][0], r["gnt.PE"] - r["gnt.PE"][0]
+    vehicle = r["gnt.E_mech"] - ke - pe - sum(r[c] for c in VEHICLE_SINKS if c in r)
+    powertrain = r["powertrain.E_batt"] - sum(r[c] for c in POWERTRAIN_SINKS)
+    e_batt = r["powertrain.E_batt"][-1]
+    accounted = (sum(r[c][-1] for c in POWERTRAIN_SINKS if c != "powertrain.E_wheel")
+                 + sum(r[c][-1] for c in VEHICLE_SINKS if c in r) + ke[-1] + pe[-1])
+    return {"closure_J": e_batt - accounted, "closure_rel": (e_batt - accounted) / e_batt,
+            "vehicle_J": float(np.abs(vehicle).max()), "powertrain_J": float(np.abs(powertrain).max()),
+            "coupling_J": r["powertrain.E_wheel"][-1] - r["gnt.E_mech"][-1]}
+
+
+def check_energy_accounts(r: dict, summary: dict, closure: float, vehicle_J: float, powertrain_J: float) -> dict:
+    """Assert the energy accounts of a run: losses >= 0 at every sample, integrals never decreasing,
+    the summary's closure equal to the one computed here (so the summary leaves no term out), each
+    FMU's own balance within ``vehicle_J`` / ``powertrain_J`` [J] (so E_brake and E_stored are right
+    to that much), and |system closure| < ``closure`` (relative)."""
+    for c in LOSS_POWERS:
+        if c in r:
+            assert r[c].min() >= 0.0, (c, r[c].min(), r["time"][np.argmin(r[c])])
+    for c in ENERGY_INTEGRALS:
+        if c in r:
+            assert np.diff(r[c]).min() >= -1e-12, (c, np.diff(r[c]).min())
+    for key, column in SUMMARY_TERMS.items():
+        assert summary[key] == r[column][-1], key                  # the summary reports the final values
+    if "gnt.E_slip" in r:
+        assert summary["loss_slip_J"] == r["gnt.E_slip"][-1]
+    accounts = energy_accounts(r)
+    assert summary["energy_closure_rel_error"] == pytest.approx(accounts["closure_rel"], rel=1e-9, abs=1e-13)
+    assert accounts["vehicle_J"] < vehicle_J, accounts
+    assert accounts["powertrain_J"] < powertrain_J, accounts
+    assert abs(summary["energy_closure_rel_error"]) < closure, accounts
+    return accounts
+
 
 SHORT_DRIVER = """
 [cycle]
@@ -66,10 +135,45 @@ def test_summary_contract_and_closure(short_run):
     losses = [k for k in summary if k.startswith("loss_") and k.endswith("_J")]
     assert {"loss_motor_J", "loss_chopper_J", "loss_gear_J", "loss_battery_J", "loss_aux_J", "loss_drag_J",
             "loss_rolling_J", "loss_brake_J"} <= set(losses)
-    assert abs(summary["energy_closure_rel_error"]) < 1e-3            # the whole system closes to 0.1 %
+    # measured 6.94e-5 (this short run, 7498880); without the master's mid-step extrapolation of the wheel
+    # speeds (cosim/master.py, EXTRAPOLATED emptied) it is -1.06e-3: the bound catches that by 2x
+    assert abs(summary["energy_closure_rel_error"]) < 5e-4
     assert summary["distance_m"] == pytest.approx(7.0, abs=0.15)        # the cycle: 1.5 + 5 + 0.5 m
-    assert summary["E_regen_batt_J"] > 0                               # the stop regenerates
     assert summary["Wh_per_km"] == pytest.approx(summary["E_batt_J"] / 3.6 / summary["distance_m"], rel=1e-12)
+    # regression values, measured on commit 7498880 (deterministic: bit-identical from run to run)
+    regression = {"E_batt_J": 703.6649375898858, "E_regen_batt_J": 8.366697946691334,
+                  "distance_m": 6.970617369536895, "loss_brake_J": 0.05786811803115273,
+                  "E_stored_J": 0.10022125549401664, "loss_rolling_J": 223.6424566623509}
+    for key, value in regression.items():
+        assert summary[key] == pytest.approx(value, rel=1e-6), key
+    limits = summary["E_lost_regen_limits_J"]
+    # regression value (0.05736757 on 7498880, before the standstill hold's brake work was counted)
+    assert limits["speed_floor"] == pytest.approx(0.0575750108260765, rel=1e-6)
+    assert {k: v for k, v in limits.items() if k != "speed_floor"} == dict.fromkeys(
+        ("motor_current", "chopper_current", "charge_limit", "soc_ceiling"), 0.0)
+    # what the speed floor keeps from regenerating is done by the friction brakes: the lost braking
+    # power integrated per step (the powertrain's tau_brake |omega| at the step's wheel speed) equals the
+    # vehicle's brake heat (its smooth sign tau_b tanh(omega / omega_eps) omega, integrated within the
+    # step) to 0.5 % (measured 0.99494; before the standstill hold was counted, 0.991)
+    assert limits["speed_floor"] == pytest.approx(summary["loss_brake_J"], rel=0.01)
+
+
+def test_energy_accounts_of_the_short_run(short_run):
+    """Every loss >= 0 at every sample, integrals never decrease, each FMU's own balance closes, and
+    the summary's closure is the one computed from the results (no term left out): the brake heat
+    (0.058 J) and the stored energy (0.100 J) are each far larger than what the checks let through."""
+    summary = json.loads((short_run / "summary.json").read_text())
+    r = read_csv(short_run / "results.csv")
+    # measured (7498880): closure 6.94e-5 (0.0488 J), vehicle balance 1.8e-9 J, powertrain balance 1.8e-7 J
+    accounts = check_energy_accounts(r, summary, closure=5e-4, vehicle_J=2e-8, powertrain_J=2e-6)
+    assert summary["loss_brake_J"] > 1e5 * 2e-8 and summary["E_stored_J"] > 1e4 * 2e-6
+    # the system closure is the coupling error: wheel work delivered by the powertrain minus wheel work
+    # received by the vehicle (measured 0.0488 J both)
+    assert accounts["closure_J"] == pytest.approx(accounts["coupling_J"], abs=2e-8 + 2e-6)
+    assert summary["wheel_work_powertrain_J"] - summary["wheel_work_vehicle_J"] == pytest.approx(
+        accounts["coupling_J"], rel=1e-9)
+    # the stop regenerates: charge flowed back into the pack while the motors braked
+    assert (r["powertrain.P_batt"] < 0).any() and np.diff(r["powertrain.E_regen_batt"]).max() > 0
 
 
 def test_results_columns_and_tracking(short_run):
@@ -144,24 +248,112 @@ def test_coupling_converges_as_the_step_shrinks(short_run, tmp_path):
     assert errors[1] < 5e-3                                               # 10 ms: energy within 0.5 %
 
 
+def short_fmus(short_run) -> dict:
+    return {"gnt": short_run / "fmus/gnt/GNTVehicle.fmu", "powertrain": short_run / "fmus/powertrain/Powertrain.fmu",
+            "driver": short_run / "fmus/driver/Driver.fmu"}
+
+
 def test_iterative_coupling_with_rollback(short_run, tmp_path):
     """Iterating each 20 ms step (state rollback) brings it closer to the 2.5 ms answer than the
-    explicit 20 ms step, and the FMU states restore exactly (repeats of an iteration agree)."""
+    explicit 20 ms step, and the FMU states restore exactly: a second identical iterated run gives
+    the same results bit for bit (an inexact restore leaves a trace of every discarded pass)."""
     from dataclasses import replace
 
     from cosim import master
     from cosim.scenario import load_scenario
+    from cosim.summary import summarize
 
-    fmus = {"gnt": short_run / "fmus/gnt/GNTVehicle.fmu", "powertrain": short_run / "fmus/powertrain/Powertrain.fmu",
-            "driver": short_run / "fmus/driver/Driver.fmu"}
+    fmus = short_fmus(short_run)
     scenario = replace(load_scenario(short_run.parent / "scenario.toml"), t_end=4.0)
     ref = master.run(scenario, fmus, tmp_path / "ref.csv", progress=False, step=0.0025).final
     explicit = master.run(scenario, fmus, tmp_path / "explicit.csv", progress=False, step=0.02).final
-    iterated = master.run(scenario, fmus, tmp_path / "iterated.csv", progress=False, step=0.02, iterations=3,
-                          iteration_tol=1e-9)
-    assert iterated.completed and iterated.iterations > 0
-    error = lambda f: abs(f["gnt.x0"] - ref["gnt.x0"])                  # noqa: E731
-    assert error(iterated.final) < error(explicit)
+    runs = [master.run(scenario, fmus, tmp_path / f"iterated{k}.csv", progress=False, step=0.02, iterations=3,
+                       iteration_tol=1e-9) for k in (1, 2)]
+    iterated = runs[0]
+    assert all(run.completed for run in runs)
+    # regression values, measured on commit 7498880: each of the 200 steps is repeated once (the torque of
+    # the current-controlled drive hardly depends on its wheel-speed input, so the second pass's end wheel
+    # speeds agree with the first's to 1e-9 rad/s); energy drawn: 2.5 ms 319.05245, explicit
+    # 20 ms 319.02069 (error 0.0318 J), iterated 20 ms 319.03209 (error 0.0204 J, 0.64 of it)
+    assert iterated.iterations == 200
+    assert iterated.final["powertrain.E_batt"] == pytest.approx(319.0320919331711, rel=1e-6)
+    assert explicit["powertrain.E_batt"] == pytest.approx(319.02068623641526, rel=1e-6)
+    assert ref["powertrain.E_batt"] == pytest.approx(319.0524520949464, rel=1e-6)
+    error = lambda f: abs(f["powertrain.E_batt"] - ref["powertrain.E_batt"])     # noqa: E731
+    assert error(iterated.final) < 0.75 * error(explicit)
+    # a restore that missed part of a state would count the discarded pass too: the energy accounts
+    # of the iterated run close as well as the explicit one's (measured 4.6e-5; explicit 20 ms 4.3e-5)
+    assert abs(summarize(iterated.final, iterated.initial)["energy_closure_rel_error"]) < 5e-4
+    assert runs[1].iterations == iterated.iterations and runs[1].final == iterated.final
+    assert (tmp_path / "iterated2.csv").read_bytes() == (tmp_path / "iterated1.csv").read_bytes()
+    assert iterated.final != explicit                                   # the repeated passes did change the step
+
+
+# Inputs of each FMU at step k: the nominal ones, and others that a discarded pass might have used.
+ROLLBACK_INPUTS = {
+    "driver": (lambda k: {"v0": 0.5 + 0.01 * k, "w0": 0.02, "x0": 1.0 + 0.005 * k, "y0": 0.1, "psi0": 0.05},
+               lambda k: {"v0": 1.5, "w0": -0.3, "x0": 3.0, "y0": -0.5, "psi0": -0.3}),
+    "powertrain": (lambda k: {"omega_r0": 5.0 + 0.02 * k, "omega_l0": 4.8 + 0.02 * k,
+                              "tau_cmd_r": 2.0 + math.sin(0.2 * k), "tau_cmd_l": 1.0},
+                   lambda k: {"omega_r0": 6.0, "omega_l0": 6.0, "tau_cmd_r": -4.0, "tau_cmd_l": -4.0}),
+    "gnt": (lambda k: {"tau_r0": 3.0 + 0.5 * math.sin(0.3 * k), "tau_l0": 2.5, "tau_brake_r0": 0.0,
+                       "tau_brake_l0": 0.2 if k % 7 == 0 else 0.0},
+            lambda k: {"tau_r0": -2.0, "tau_l0": 4.0, "tau_brake_r0": 3.0, "tau_brake_l0": 0.0}),
+}
+
+
+@pytest.mark.parametrize("name", list(ROLLBACK_INPUTS))
+def test_fmu_state_rollback_is_bit_exact(short_run, name):
+    """What iterative coupling relies on, for each of the three FMUs: fmi2GetFMUstate, steps with
+    other inputs, fmi2SetFMUstate, the nominal steps again: the same outputs bit for bit as the
+    nominal steps taken first; also after serializing the state into a fresh instance."""
+    from cosim.master import Component
+
+    nominal, perturbed = ROLLBACK_INPUTS[name]
+    h = 0.01
+
+    def start():
+        comp = Component(name, short_fmus(short_run)[name])
+        comp.fmu.setupExperiment(startTime=0.0)
+        comp.fmu.enterInitializationMode()
+        comp.fmu.exitInitializationMode()
+        return comp
+
+    def steps(comp, inputs, k0, n):
+        out = []
+        for k in range(k0, k0 + n):
+            comp.set_reals(inputs(k))
+            comp.fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+            out.append(comp.outputs())
+        return out
+
+    comp = start()
+    try:
+        steps(comp, nominal, 0, 50)
+        saved, at_save = comp.fmu.getFMUstate(), comp.outputs()
+        first = steps(comp, nominal, 50, 30)
+        comp.fmu.setFMUstate(saved)
+        assert comp.outputs() == at_save
+        other = steps(comp, perturbed, 50, 30)
+        assert other[-1] != first[-1]                     # the discarded pass went elsewhere
+        comp.fmu.setFMUstate(saved)
+        assert comp.outputs() == at_save
+        assert steps(comp, nominal, 50, 30) == first
+        blob = comp.fmu.serializeFMUstate(saved)
+        comp.fmu.freeFMUstate(saved)
+        assert [m for status, _, m in comp.log if status >= 2] == []
+    finally:
+        comp.close()
+    fresh = start()
+    try:
+        state = fresh.fmu.deSerializeFMUstate(blob)
+        fresh.fmu.setFMUstate(state)
+        fresh.fmu.freeFMUstate(state)
+        assert fresh.outputs() == at_save
+        assert steps(fresh, nominal, 50, 30) == first
+        assert [m for status, _, m in fresh.log if status >= 2] == []
+    finally:
+        fresh.close()
 
 
 def test_build_after_running_fmus_in_this_process(short_run, tmp_path):

@@ -73,20 +73,97 @@ def test_work_energy_on_heightmap(tmp_path):
 
 
 def test_power_columns_are_consistent():
-    vehicle = make_vehicle(1, mu_rr=0.02, Cd=1.0, A=0.5)
-    res = simulate(vehicle, "np.where(t < 5, 1.0, -0.6)", "np.where(t < 5, 1.0, -0.6)", t_end=8.0, dt_out=0.05)
+    """Every power column against the same quantity computed in the test from the sampled trajectory
+    alone (positions and headings, differentiated with cubic splines; the hitch statics by hand):
+    wheel speeds, drag 1/2 rho Cd A |V|^3 of each body's CoM, rolling resistance mu N |v| of each
+    wheel, brake loss, KE and PE from their definitions, P_useful = dKE/dt, P_grav = dPE/dt, and the
+    energies as integrals of the powers. G1T turning on a slope, driving, then regenerating with a brake."""
+    from scipy.interpolate import CubicSpline
+
+    from conftest import TABLE_6_1
+
+    slope, mu, rho, cd, area, g = (0.02, -0.01), 0.02, 1.2, 1.0, 0.5, 9.81
+    vehicle = make_vehicle(1, mu_rr=mu, Cd=cd, A=area, slope=slope, rho_air=rho, omega=(8.0, 8.0))
+    switch = 5.005                       # between two samples: each piece of the trajectory is smooth
+    tau_r, tau_l, brake_l = (f"np.where(t < {switch}, {a}, {b})" for a, b in ((1.0, -0.3), (1.2, -0.3), (0.0, 0.1)))
+    res = simulate(vehicle, tau_r, tau_l, t_end=8.0, dt_out=0.01, tau_brake_l=brake_l)
+    assert res.completed
+    t = res.time
+    pieces = [np.flatnonzero(t < switch), np.flatnonzero(t > switch)]
+
+    def rate(y):
+        out = np.empty_like(y)
+        for k in pieces:
+            out[k] = CubicSpline(t[k], y[k])(t[k], 1)
+        return out
+
+    def close(estimate, column, tol):
+        """max |estimate - column| relative to the column's largest magnitude."""
+        scale = np.abs(res[column]).max()
+        assert scale > 0.5, column
+        error = np.abs(estimate - res[column]).max() / scale
+        assert error < tol, (column, error)
+
+    seg = TABLE_6_1
+    a, b, r, m, m_w, i_w, inertia = (seg[k] for k in ("a", "b", "r", "m", "m_w", "I_w", "I"))
+    hitch = m * g * a / seg["L"]                                  # trailer's CoM ahead of its axle
+    axle_loads = ((m + 2 * m_w) * g + hitch, (m + 2 * m_w) * g - hitch)
+    cos_slope = 1.0 / np.hypot(1.0, np.hypot(*slope))
+    p_drag, p_roll, ke, pe, spin = (np.zeros_like(t) for _ in range(5))
+    omega = {}
+    for i in range(2):
+        x, y, psi = res[f"x{i}"], res[f"y{i}"], res[f"psi{i}"]
+        c, s = np.cos(psi), np.sin(psi)
+        com = (x + a * c, y + a * s)
+        v_com = np.hypot(rate(com[0]), rate(com[1]))
+        p_drag += 0.5 * rho * cd * area * np.sqrt(v_com ** 2 + 1e-3 ** 2) * v_com ** 2   # eq. 4.59-4.62
+        ke += 0.5 * m * v_com ** 2 + 0.5 * inertia * rate(psi) ** 2
+        pe += m * g * (slope[0] * com[0] + slope[1] * com[1])
+        for side, wheel in (("r", (x + b * s, y - b * c)), ("l", (x - b * s, y + b * c))):
+            vx, vy = rate(wheel[0]), rate(wheel[1])
+            forward = vx * c + vy * s
+            p_roll += mu * 0.5 * axle_loads[i] * cos_slope * np.tanh(forward / 0.01) * forward
+            ke += 0.5 * m_w * (vx ** 2 + vy ** 2) + 0.5 * i_w * (forward / r) ** 2
+            pe += m_w * g * (slope[0] * wheel[0] + slope[1] * wheel[1])
+            if i == 0:
+                omega[side] = forward / r
+    after = t > switch
+    torque_r, torque_l = np.where(after, -0.3, 1.0), np.where(after, -0.3, 1.2)
+    p_brake = np.where(after, 0.1 * np.tanh(omega["l"] / 0.01) * omega["l"], 0.0)
+    # measured at 7498880 (largest relative error): omega 3.8e-7, P_r0 7e-8, P_drag 4.8e-7, P_roll 1.6e-7,
+    # P_brake 3.8e-7, KE 3.3e-7, PE 3e-16, P_useful 5.4e-8, P_grav 2.4e-7 (the spline derivative's error)
+    close(omega["r"], "omega_r0", 3e-6)
+    close(omega["l"], "omega_l0", 3e-6)
+    close(torque_r * omega["r"], "P_r0", 1e-6)
+    close(torque_r * omega["r"] + torque_l * omega["l"], "P_mech", 1e-6)
+    close(p_drag, "P_drag", 5e-6)            # the CoM's lateral speed a w alone is 7e-4 of it here
+    close(p_roll, "P_roll", 2e-6)
+    close(p_brake, "P_brake", 3e-6)
+    close(ke, "KE", 3e-6)                     # wheel spin alone is 3 % of it
+    close(pe, "PE", 1e-12)
+    close(rate(res["KE"]), "P_useful", 1e-6)
+    close(rate(res["PE"]), "P_grav", 3e-6)
+    # the definitions, beside the independent checks above
     assert np.allclose(res["P_r0"], res["tau_r0"] * res["omega_r0"], rtol=1e-12, atol=1e-14)
-    assert np.allclose(res["P_mech"], res["P_r0"] + res["P_l0"], rtol=1e-12, atol=1e-14)
-    # P_useful is dKE/dt: compare with a central difference of KE
-    t, ke = res.time, res["KE"]
-    dke = np.gradient(ke, t)
-    inner = slice(5, 95)            # away from the torque switch at t = 5 s and the ends
-    assert np.allclose(res["P_useful"][inner], dke[inner], atol=2e-3 * np.abs(dke).max())
+    assert np.allclose(res["P_useful"], res["P_mech"] - res["P_drag"] - res["P_roll"] - res["P_grav"]
+                       - res["P_brake"], rtol=1e-12, atol=1e-12)
+    # energies are the integrals of the powers (quadrature states against a spline integral of the
+    # samples on each smooth piece; measured at most 1.6e-11 of the energy's range, E_grav)
+    for power, energy in (("P_mech", "E_mech"), ("P_regen", "E_regen"), ("P_drag", "E_drag"),
+                          ("P_roll", "E_roll"), ("P_brake", "E_brake"), ("P_grav", "E_grav")):
+        assert np.abs(res[energy]).max() > 1.0, energy
+        for k in pieces:
+            integral = CubicSpline(t[k], res[power][k]).antiderivative()(t[k])
+            error = np.abs(res[energy][k] - res[energy][k[0]] - integral).max() / np.abs(res[energy]).max()
+            assert error < 1e-9, (energy, error)
     assert (res["P_roll"] >= 0).all() and (res["P_drag"] >= 0).all()
-    assert res["E_regen"][-1] > 0 and (res["P_regen"][res.time > 5.2] > 0).all()
+    assert np.ptp(res["psi0"]) > 0.5 and np.abs(res["beta1"]).max() > 0.1     # it really turns
+    assert res["E_regen"][-1] > 10 and (res["P_regen"][after] > 0).all() and (res["P_regen"][~after] == 0).all()
     eta = res["eta"]
-    assert (eta[(res.time > 0.5) & (res.time < 5)] > 0).all() and (eta[(res.time > 0.5) & (res.time < 5)] <= 1).all()
-    assert (eta[res.time > 5.2] == 0).all()          # no input power while regenerating: defined as 0
+    driving = t < switch
+    assert np.allclose(eta[driving], res["P_useful"][driving] / res["P_mech"][driving], rtol=1e-12)
+    assert (eta[driving] > 0.3).all() and (eta[driving] < 0.8).all()    # measured 0.367 to 0.779
+    assert (eta[after] == 0).all()          # no input power while regenerating: defined as 0
 
 
 def test_fifty_trailers_simulate_with_balanced_energy():

@@ -12,6 +12,7 @@ from fmpy.fmi1 import FMICallException
 
 from fmu_helpers import LoggedFMU, relative_difference, step_torques
 from gnt_fmu import load_vehicle
+from gnt_fmu.integration import Tolerances
 from gnt_fmu.simulation import simulate
 
 
@@ -90,14 +91,18 @@ def test_simulate_fmu_equals_direct_simulation(fmus):
 
 
 def test_step_size_independence(fmus):
-    """Piecewise-constant torques: every output at t = 10 s with 1 ms and 50 ms steps to 1e-6."""
+    """Piecewise-constant torques: every output at t = 10 s with 1 ms and 50 ms steps agrees to round-off
+    (README): while the inputs are held, one DOP853 integration runs on across communication points and
+    the points are read from its dense output, so only the interpolation's round-off differs."""
     results = {}
     for h in (0.001, 0.05):
         fmu = LoggedFMU(fmus["G1T"])
         fmu.initialize()
         results[h] = fmu.run(10.0, h, step_torques)
         fmu.close()
-    assert relative_difference(results[0.001], results[0.05], results[0.05]) < 1e-6
+    # measured 2.0e-15 (psi1; largest absolute difference 1.4e-14 J in KE) at 7498880; the library
+    # Stepper restarted at every 1 ms point instead (no dense output) differs by 3.1e-8
+    assert relative_difference(results[0.001], results[0.05], results[0.05]) < 2e-14
     assert results[0.05]["psi0"] != 0.0 and results[0.05]["E_mech"] > 0.1
 
 
@@ -185,23 +190,49 @@ def status_of(call):
     return info.value.status
 
 
-@pytest.mark.parametrize("inputs, message", [
-    ({"tau_r0": math.nan}, "input tau_r0 = nan: must be finite"),
-    ({"tau_l0": math.inf}, "input tau_l0 = inf: must be finite"),
-    ({"tau_brake_r0": -1.0}, "input tau_brake_r0 = -1 N.m: below its bound min = 0 N.m"),
+GOOD_INPUTS = dict(tau_r0=0.3, tau_l0=0.32, tau_brake_r0=0.0, tau_brake_l0=0.05, slope_x=0.01, slope_y=-0.02)
+
+
+def step_good(fmu, t0: float, n: int, h: float = 0.1):
+    for k in range(n):
+        fmu.set_inputs(**GOOD_INPUTS)
+        fmu.fmu.doStep(currentCommunicationPoint=t0 + k * h, communicationStepSize=h)
+
+
+@pytest.mark.parametrize("inputs, message, feedthrough", [
+    ({"tau_r0": math.nan}, "input tau_r0 = nan: must be finite", "P_r0"),
+    ({"tau_l0": math.inf}, "input tau_l0 = inf: must be finite", "P_l0"),
+    ({"tau_brake_r0": -1.0}, "input tau_brake_r0 = -1 N.m: below its bound min = 0 N.m", "P_brake"),
+    ({"slope_x": math.nan}, "input slope_x = nan: must be finite", "PE"),
+    ({"slope_y": math.nan}, "input slope_y = nan: must be finite", "P_grav"),
 ])
-def test_bad_inputs_return_error_with_message_even_with_logging_off(g1t, inputs, message):
+def test_bad_inputs_return_error_with_message_even_with_logging_off(fmus, g1t, inputs, message, feedthrough):
+    """fmi2Error from fmi2DoStep naming the input, the step not taken, an output with direct feedthrough
+    of it an fmi2Error naming it; then good inputs continue exactly as in an instance that never saw it."""
     g1t.initialize()
-    g1t.run(1.0, 0.1, lambda t: (0.3, 0.3))
-    before = g1t.get(["x0"])
+    step_good(g1t, 0.0, 10)
+    before = g1t.get(["x0", "y0", "psi0", "psi1", "omega_r0", "omega_l0", "KE", "E_mech"])
     g1t.set_inputs(**inputs)
     assert status_of(lambda: g1t.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.1)) == 3
     assert any(message in m for m in g1t.errors()), g1t.messages
-    g1t.set_inputs(tau_r0=0.3, tau_l0=0.3, tau_brake_r0=0.0)  # good input again: it goes on
-    assert g1t.get(["x0"]) == before                       # the bad step was not taken
+    assert g1t.get(list(before)) == before                 # the bad step was not taken (states readable)
     assert g1t.fmu.getRealStatus(2) == pytest.approx(1.0)  # fmi2LastSuccessfulTime
-    g1t.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.1)
+    name = next(iter(inputs))
+    assert status_of(lambda: g1t.get([feedthrough])) == 3
+    assert any(f"output {feedthrough} depends directly on input {name}" in m for m in g1t.errors()), g1t.messages
+    step_good(g1t, 1.0, 1)                                 # good input again: it goes on
     assert g1t.fmu.getRealStatus(2) == pytest.approx(1.1)
+    clean = LoggedFMU(fmus["G1T"], instance_name="clean")
+    try:
+        clean.initialize()
+        step_good(clean, 0.0, 11)
+        expected = clean.get()
+    finally:
+        clean.close()
+    after = g1t.get()
+    # the refused step leaves the integrator untouched: equal to an undisturbed instance (measured: identical)
+    assert relative_difference(after, expected, expected) < 1e-12
+    assert after["PE"] != 0.0 and after["P_grav"] != 0.0 and after["y0"] != 0.0   # slopes and turn acted
 
 
 def test_impossible_parameter_fails_initialization(g1t):
@@ -268,15 +299,66 @@ def test_impossible_tolerance_parameter_is_rejected_even_with_master_tolerance(g
 
 
 def test_resource_location_forms(fmus):
-    """FMI 2.0: file URIs with and without the authority component."""
-    from fmu_helpers import LoggedFMU
-
+    """FMI 2.0: file URIs with and without the authority component; each form's instance simulates the
+    preset exactly as the direct simulation does (both at rtol 1e-12, so only round-off separates them)."""
+    tight = {"integrator.rtol": 1e-12, "integrator.atol": 1e-13}
+    direct = simulate(load_vehicle("G1T"), 0.3, 0.32, t_end=1.0, dt_out=1.0,
+                      tolerances=Tolerances(rtol=1e-12, atol=1e-13))
+    expected = {name: direct[name][-1] for name in direct.columns}
+    results = []
     for form in ("file:{path}", "file://localhost{path}", "file://{path}"):
-        fmu = LoggedFMU.__new__(LoggedFMU)
-        LoggedFMU.__init__(fmu, fmus["G1T"], instance_name="uri", resource_form=form)
-        fmu.initialize()
-        assert fmu.run(1.0, 0.1, lambda t: (0.3, 0.3))["v0"] > 0
-        fmu.close()
+        fmu = LoggedFMU(fmus["G1T"], instance_name="uri", resource_form=form)
+        try:
+            fmu.initialize(parameters=tight)
+            results.append(fmu.run(1.0, 0.1, lambda t: (0.3, 0.32)))
+        finally:
+            fmu.close()
+        # measured 1.1e-11 (y1 = -1.2e-3 m; largest absolute difference 1.8e-14) at 7498880
+        assert relative_difference(results[-1], expected, expected, floor=1e-6) < 1e-9, form
+    assert results[0] == results[1] == results[2]
+    assert results[0]["v0"] == pytest.approx(0.186279, rel=1e-5) and results[0]["y0"] < -1e-3   # it moved, turning
+
+
+def test_three_hundred_instantiations_in_one_process(fmus, tmp_path):
+    """pythonfmu's class lookup drops a reference to the slave module's namespace at every instantiation
+    (README): the generated slave gives it back. 300 instantiations and frees, the first 150 while
+    another instance lives (the wrapper stays loaded), the rest alone (it is unloaded and reloaded);
+    every third one initializes and steps; the last simulates exactly as the first."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    from cosim.master import recording_callbacks
+
+    first = LoggedFMU(fmus["G1T"], instance_name="first")
+    first.initialize()
+    reference = first.run(1.0, 0.1, step_torques)
+    unzipped = extract(str(fmus["G1T"]), unzipdir=str(tmp_path / "unzipped"))  # one copy for the loop:
+    log: list = []                                                              # the unzip, not the
+    callbacks = recording_callbacks(log)                                        # instantiation, is slow
+    vr = first.vr
+    x_after_step = set()
+    for k in range(1, 299):
+        slave = FMU2Slave(guid=first.md.guid, unzipDirectory=unzipped,
+                          modelIdentifier=first.md.coSimulation.modelIdentifier, instanceName=f"n{k}")
+        slave.instantiate(callbacks=callbacks)
+        if k % 3 == 0:
+            slave.setupExperiment(startTime=0.0)
+            slave.enterInitializationMode()
+            slave.exitInitializationMode()
+            slave.setReal([vr["tau_r0"], vr["tau_l0"]], [0.3, 0.3])
+            slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.1)
+            x_after_step.add(slave.getReal([vr["x0"]])[0])
+        slave.freeInstance()
+        if k == 150:
+            first.close()
+    assert [m for m in log if m[0] >= 1] == []                    # no warning, no error
+    assert len(x_after_step) == 1 and x_after_step.pop() > 0     # every stepped instance alike
+    last = LoggedFMU(fmus["G1T"], instance_name="last")          # the 300th
+    try:
+        last.initialize()
+        assert last.run(1.0, 0.1, step_torques) == reference
+    finally:
+        last.close()
 
 
 def test_restored_jackknife_state_stays_terminated(fmus):

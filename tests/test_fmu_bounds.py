@@ -144,3 +144,29 @@ def test_non_finite_step_size_is_an_error(fmus):
         assert status_of(lambda: fmu.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=h)) == 3
     assert any("communicationStepSize = nan s: must be finite and > 0" in m for m in fmu.errors())
     fmu.close()
+
+
+def test_feedthrough_outputs_follow_a_valid_input_at_once(fmus, driver_fmu):
+    """A valid input is seen by the outputs that depend on it directly before the next step (P_r0 =
+    tau_r0 omega_r0), and the driver's command before its first step comes from the inputs as set."""
+    fmu = LoggedFMU(fmus["G2T"])
+    fmu.initialize({"initial.omega_r0": 2.0})
+    fmu.set_inputs(tau_r0=1.0)
+    assert fmu.get(["P_r0"])["P_r0"] == 2.0
+    fmu.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    fmu.set_inputs(tau_r0=3.0)
+    out = fmu.get(["P_r0", "omega_r0"])
+    assert out["P_r0"] == 3.0 * out["omega_r0"]
+    fmu.close()
+    from cosim.driver import Driver
+    from cosim.driver_config import load_driver
+    from cosim.scenario import load_scenario
+
+    driver = LoggedFMU(driver_fmu)
+    driver.initialize()
+    measured = {"v0": 0.3, "w0": 0.01, "x0": 0.5, "y0": -0.2, "psi0": 0.1}
+    driver.set_inputs(**measured)
+    model = Driver(load_driver(load_scenario().driver))
+    expected = model.command(0.3, 0.5, -0.2, 0.1, 0.01)
+    assert (driver.get(["tau_cmd_r"])["tau_cmd_r"], driver.get(["tau_cmd_l"])["tau_cmd_l"]) == expected
+    driver.close()

@@ -86,6 +86,42 @@ def run_fmu_from(fmu, t0, t1, h=0.01):
     return fmu.get()
 
 
+@pytest.mark.parametrize("name, value", [("omega_r0", math.nan), ("omega_l0", math.nan), ("omega_r0", math.inf),
+                                         ("omega_l0", -math.inf)])
+def test_non_finite_wheel_speed_is_a_named_error_and_the_step_is_not_taken(pt_fmus, name, value):
+    """A NaN or infinite wheel speed: fmi2Error naming the input, the step not taken (time, state and outputs
+    unchanged), and with valid inputs again the FMU goes on exactly as if the bad step had never been asked."""
+    fmu = LoggedFMU(pt_fmus["husky_24V"])
+    fmu.initialize()
+    run_fmu_from(fmu, 0.0, 0.5)                               # driving (cause and limits quiet)
+    before = fmu.get()
+    w_r, w_l, c_r, c_l = profile(0.5)
+    inputs = dict(omega_r0=w_r, omega_l0=w_l, tau_cmd_r=c_r, tau_cmd_l=c_l)
+    fmu.set_inputs(**dict(inputs, **{name: value}))
+    with pytest.raises(FMICallException) as info:
+        fmu.fmu.doStep(currentCommunicationPoint=0.5, communicationStepSize=0.01)
+    assert info.value.status == 3                                                   # fmi2Error
+    errors = fmu.errors()
+    assert len(errors) == 1, errors
+    assert f"input {name} = {value}: must be finite" in errors[0], errors          # e.g. "input omega_r0 = nan"
+    assert errors[0].endswith(f"fmi2DoStep at t = 0.5 s: input {name} = {value}: must be finite; "
+                              "the step is not taken"), errors
+    assert not any("internal error" in m or s == 4 for s, _, m in fmu.messages)   # never fmi2Fatal
+    assert fmu.fmu.getRealStatus(2) == pytest.approx(0.5, abs=1e-12)              # fmi2LastSuccessfulTime
+    assert fmu.get() == before                                # no output moved (none depends directly on it)
+    fmu.set_inputs(**inputs)
+    after = run_fmu_from(fmu, 0.5, 1.0)                        # valid inputs: it goes on from t = 0.5 s
+    fmu.close()
+    m = PowertrainModel(load_powertrain("husky_24V"))
+    for k in range(100):
+        w_r, w_l, c_r, c_l = profile(k * 0.01)
+        m.step(0.01, (w_r, w_l), (c_r, c_l))
+    ref = m.outputs()
+    assert m.t == pytest.approx(1.0)
+    for key in ("tau_r0", "tau_l0", "V_batt", "I_batt", "SOC", "E_batt", "E_wheel", "i_r", "i_l"):
+        assert after[key] == pytest.approx(ref[key], rel=1e-9, abs=1e-12), key
+
+
 def test_limit_is_logged_as_a_warning_once(pt_fmus):
     fmu = LoggedFMU(pt_fmus["husky_24V"])
     fmu.initialize(parameters={"battery.soc_initial": 0.95}, start_time=3.0)

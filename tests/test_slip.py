@@ -96,13 +96,33 @@ def test_dissertation_6_2_4_b_with_and_without_slip():
     def path(r):
         return float(np.sum(np.hypot(np.diff(r["x0"]), np.diff(r["y0"]))))
 
-    assert deviation == pytest.approx(1.35e-5, rel=0.2)
-    assert path(rolling) - path(lugre) == pytest.approx(1.5e-5, rel=0.3)      # 9.880235 m against 9.880220 m
-    assert math.degrees(lugre["psi0"][-1]) == pytest.approx(-87.585, abs=0.01)
+    # Regression values, measured at 7498880 with the default tolerances (LSODA rtol 1e-8 for LuGre)
+    # and, for the reference, LuGre with LSODA at rtol 1e-11 and rolling with Radau at rtol 1e-12:
+    #   largest position difference  1.3460e-5 m (tight 1.3491e-5 m)
+    #   path length difference       1.542e-5 m  (tight 1.375e-5 m; 9.880235 m rolling against 9.880221 m)
+    #   heading difference at 25 s   1.106e-4 deg (tight 1.038e-4 deg)
+    # the bounds hold both the default run and the tight reference
+    assert deviation == pytest.approx(1.349e-5, rel=0.02)
+    assert path(rolling) - path(lugre) == pytest.approx(1.46e-5, rel=0.1)
+    turned_less = math.degrees(lugre["psi0"][-1] - rolling["psi0"][-1])
+    assert turned_less == pytest.approx(1.07e-4, rel=0.06)
+    # the rolling end heading is derived with a second integrator in test_chapter6.py
+    assert math.degrees(rolling["psi0"][-1]) == pytest.approx(-87.584999, abs=1e-5)
+    # invariants: work-energy with slip and bristle energy (measured 3.9e-8), the tyres in pre-sliding
+    # (largest tractor slip ratio once moving 0.0094), and the slip loss small but there
+    balance = (lugre["KE"] - lugre["KE"][0] + lugre["PE"] - lugre["PE"][0] + lugre["E_drag"] + lugre["E_roll"]
+               + lugre["E_brake"] + lugre["E_slip"] + lugre["E_bristle"])
+    assert np.abs(lugre["E_mech"] - balance).max() < 5e-7 * np.abs(lugre["E_mech"]).max()
+    moving = lugre["v0"] > 0.05
+    assert 0.002 < np.abs(np.concatenate((lugre["slip_r0"][moving], lugre["slip_l0"][moving]))).max() < 0.02
+    assert 3e-5 < lugre["E_slip"][-1] / lugre["E_mech"][-1] < 3e-4            # 2.1e-3 J of 21.9 J
+    assert rolling["KE"][-1] == pytest.approx(rolling["E_mech"][-1], rel=1e-12)
 
 
 def closed_loop_brake(surface, request=-25.0, t_end=1.0, h=0.01):
-    """husky_G2T at 1 m/s, both tractor wheels asked for ``request`` [N m] through husky_24V."""
+    """husky_G2T at 1 m/s, both tractor wheels asked for ``request`` [N m] through husky_24V.
+    Returns the powertrain's outputs, the vehicle's outputs at the start and at the end, and the
+    right tractor wheel's slip ratio at every step."""
     from powertrain import load_powertrain
     from powertrain.model import PowertrainModel
 
@@ -110,6 +130,7 @@ def closed_loop_brake(surface, request=-25.0, t_end=1.0, h=0.01):
     stepper = stepper_for(model, model.initial_state(), 0.0, Tolerances(method="LSODA"))
     drive = PowertrainModel(load_powertrain("husky_24V"))
     u, slips = (0.0,) * 6, []
+    start = model.outputs(stepper.x, u)
     for k in range(int(round(t_end / h))):
         out = model.outputs(stepper.x, u)
         drive.step(h, (out["omega_r0"], out["omega_l0"]), (request, request))
@@ -117,18 +138,44 @@ def closed_loop_brake(surface, request=-25.0, t_end=1.0, h=0.01):
         u = (p["tau_r0"], p["tau_l0"], p["tau_brake_r0"], p["tau_brake_l0"], 0.0, 0.0)
         stepper.advance((k + 1) * h, u)
         slips.append(out["slip_r0"])
-    return drive.outputs()["E_regen_batt"], slips
+    return drive.outputs(), start, model.outputs(stepper.x, u), slips
 
 
 def test_regenerative_braking_beyond_adhesion_locks_the_wheel_and_recovers_less():
-    """-25 N m per wheel: within pavement adhesion (about 36 N m), beyond sand's (about 14 N m)."""
-    e_pavement, slip_pavement = closed_loop_brake("pavement")
-    e_sand, slip_sand = closed_loop_brake("sand")
-    # t = 0.2 s: on pavement the tyre carries the force in pre-sliding (the bristles' relaxation,
-    # sigma1 / sigma0 = 0.12 s, gives a slip velocity of about 0.1 m/s); on sand the wheel is locked
-    assert -0.2 < slip_pavement[20] < -0.05
-    assert slip_sand[20] < -0.9
-    assert e_sand < 0.6 * e_pavement                        # measured 9 J against 18 J
+    """-25 N m per wheel: within pavement adhesion (about 36 N m), beyond sand's (about 14 N m).
+    Both stop within the second from KE0 = 59.0 J; the battery recovers 21.2 J on pavement, 8.4 J on
+    sand (README: "drops from 21 J to 8 J"), because on sand the slip and the soil's rolling resistance
+    take the kinetic energy before it reaches the wheels."""
+    drive = {}
+    for surface in ("pavement", "sand"):
+        drive[surface], start, end, slips = closed_loop_brake(surface)
+        # the vehicle's own work-energy balance (no slope): -E_mech = KE0 - KE + losses
+        losses = end["E_drag"] + end["E_roll"] + end["E_brake"] + end["E_slip"] + end["E_bristle"]
+        assert end["E_mech"] == pytest.approx(end["KE"] - start["KE"] + losses, rel=1e-5)
+        segments = lugre_vehicle("husky_G2T", surface=surface).segments      # straight chain at 1 m/s,
+        ke0 = sum(0.5 * (sg.m + 2 * sg.m_w + 2 * sg.I_w / sg.r ** 2) for sg in segments)   # wheels rolling
+        assert start["KE"] == pytest.approx(ke0, rel=1e-12) and ke0 == pytest.approx(58.9756, rel=1e-5)
+        assert end["KE"] < 1e-3 * start["KE"] and abs(end["v0"]) < 0.01      # stopped
+        # the battery gets less than the wheels give back, the wheels less than the kinetic energy
+        assert 0 < drive[surface]["E_regen_batt"] < end["E_regen"] < start["KE"]
+        if surface == "pavement":
+            # t = 0.2 s: on pavement the tyre carries the force in pre-sliding (the bristles' relaxation,
+            # sigma1 / sigma0 = 0.12 s, gives a slip velocity of about 0.1 m/s); measured -0.108
+            assert -0.2 < slips[20] < -0.05
+            pavement = end
+        else:
+            assert slips[20] < -0.9                                    # locked; measured -0.995
+            sand = end
+    e_pavement, e_sand = drive["pavement"]["E_regen_batt"], drive["sand"]["E_regen_batt"]
+    # regression values measured at 7498880 (LSODA rtol 1e-8 for the vehicle, h = 10 ms coupling):
+    # 21.244 J and 8.435 J to the battery; 49.58 J and 19.38 J regenerated at the wheels (eq. 5.8)
+    assert e_pavement == pytest.approx(21.24, rel=0.02)
+    assert e_sand == pytest.approx(8.44, rel=0.03)
+    assert pavement["E_regen"] == pytest.approx(49.58, rel=0.01) and sand["E_regen"] == pytest.approx(19.38, rel=0.02)
+    assert e_sand < 0.6 * e_pavement
+    # where the difference went: sand's slip and rolling losses (15.9 + 22.5 J against 6.0 + 3.1 J)
+    lost = {k: v["E_slip"] + v["E_roll"] for k, v in (("pavement", pavement), ("sand", sand))}
+    assert lost["sand"] - lost["pavement"] == pytest.approx(pavement["E_regen"] - sand["E_regen"], rel=0.05)
 
 
 def test_pavement_to_sand_energy_per_metre_rises_by_the_rolling_resistance_ratio():
@@ -159,18 +206,14 @@ def test_pavement_to_sand_energy_per_metre_rises_by_the_rolling_resistance_ratio
     assert ratio == pytest.approx(expected, rel=0.10)
 
 
-def test_lugre_fmu_equals_the_direct_model_and_takes_friction_parameters(tmp_path):
-    """GNTVehicle.fmu built with friction_model = "lugre": slip outputs, LuGre parameters, results
-    equal to the library model stepped the same way, and a lower mu_s spins the wheels."""
+def test_lugre_fmu_equals_the_direct_model_and_takes_friction_parameters(lugre_fmu):
+    """GNTVehicle.fmu built with friction_model = "lugre" (the session's G2T on pavement, mu_rr 0.01):
+    slip outputs, LuGre parameters, results equal to the library model stepped the same way, and a
+    lower mu_s spins the wheels."""
     from fmu_helpers import LoggedFMU
 
-    from gnt_fmu.config import vehicle_toml
-    from gnt_fmu_build.gnt_vehicle import build_gnt_vehicle
-
-    vehicle = lugre_vehicle("G2T", mu_rr=0.01)
-    path = tmp_path / "g2t_lugre.toml"
-    path.write_text(vehicle_toml(vehicle_to_dict(vehicle)))
-    fmu_path = build_gnt_vehicle(path, tmp_path / "fmu")
+    vehicle = lugre_vehicle("G2T", mu_rr=0.01)          # the vehicle file of the lugre_fmu fixture
+    fmu_path = lugre_fmu
     torques = lambda t: (6.0, 5.0)                      # noqa: E731 - below pavement adhesion (7.4 N m)
     fmu = LoggedFMU(fmu_path)
     try:

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import sympy  # noqa: F401  (a test dependency: without it these tests must fail, not skip)
 
 from gnt_fmu.dynamics import full_mass_matrix
 from gnt_fmu.forces import static_axle_loads
 from gnt_fmu.kinematics import constraint_matrix, null_space
 from gnt_fmu.model import GNTModel
+from gnt_fmu.symbolic import SymbolicGNT
 
 from conftest import make_vehicle
 
@@ -94,9 +96,6 @@ def varied_vehicle(n):
 
 @pytest.fixture(scope="module")
 def symbolic_pairs():
-    pytest.importorskip("sympy")
-    from gnt_fmu.symbolic import SymbolicGNT
-
     pairs = []
     vehicles = [make_vehicle(0, mu_rr=0.02, slope=(0.03, -0.02), Cd=1.0, A=0.5),
                 make_vehicle(1, mu_rr=0.02, slope=(0.03, -0.02), Cd=1.0, A=0.5, hitch_offsets=[0.0]),

@@ -1,4 +1,9 @@
-"""Sizing studies: serial and Dask runs agree, a killed worker, resuming, invalid points, structures."""
+"""Sizing studies: serial and Dask runs agree, a killed worker, resuming, retrying failed points,
+invalid points, structures.
+
+Regression values are marked as such: measured on commit 7498880 (``git rev-parse --short HEAD``);
+the runs are deterministic (bit-identical from run to run, and the Dask run equals the serial one),
+so their tolerance (rel 1e-6) only leaves room for another numpy/scipy build's rounding."""
 from __future__ import annotations
 
 import sqlite3
@@ -6,6 +11,7 @@ import threading
 import time
 from pathlib import Path
 
+import distributed          # a test dependency (pyproject's test extra): missing, the tests must fail
 import pytest
 
 from cosim.study import load_study
@@ -46,22 +52,80 @@ def serial(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def cluster():
-    distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None) as local, distributed.Client(local) as client:
         yield client
 
 
+# regression values of the serial study's four points (3 s of the default field), measured on commit
+# 7498880: (cells in parallel, gear ratio) -> KPIs
+SERIAL_KPIS = {
+    (4, 70.0): {"Wh_per_km": 37.21195724480955, "E_batt_J": 174.38436603067615, "P_batt_peak_W": 86.31025994481128,
+                "P_batt_rms_W": 60.31413175047116, "C_rate_peak": 0.3118829074930269,
+                "SOC_final": 0.7998256888852475, "loss_motor_J": 25.614875165715784,
+                "loss_chopper_J": 10.44473644701704, "loss_gear_J": 15.562377668662819,
+                "loss_battery_J": 0.4946199093874851, "speed_rms_error_m_s": 0.022437506693225837,
+                "distance_m": 1.301734852496758},
+    (4, 78.71): {"Wh_per_km": 37.180751634000416, "E_batt_J": 174.23812887831522, "P_batt_peak_W": 87.05867155713015,
+                 "P_batt_rms_W": 60.48767105809012, "C_rate_peak": 0.31459805038651767,
+                 "SOC_final": 0.7998258350638643, "loss_motor_J": 25.622259320808205,
+                 "loss_chopper_J": 10.290253030611227, "loss_gear_J": 15.562348623493873,
+                 "loss_battery_J": 0.4957688556316729, "speed_rms_error_m_s": 0.02243750669286064,
+                 "distance_m": 1.3017348524960135},
+    (8, 70.0): {"Wh_per_km": 37.15750064565762, "E_batt_J": 174.12916903964734, "P_batt_peak_W": 86.31112803421605,
+                "P_batt_rms_W": 60.31470759932981, "C_rate_peak": 0.15561601274108278,
+                "SOC_final": 0.7999129728485449, "loss_motor_J": 25.6148751657141,
+                "loss_chopper_J": 10.446425694969127, "loss_gear_J": 15.56237766866093,
+                "loss_battery_J": 0.24653458476701468, "speed_rms_error_m_s": 0.02243750669323841,
+                "distance_m": 1.3017348524967836},
+    (8, 78.71): {"Wh_per_km": 37.12613924796788, "E_batt_J": 173.9822018317262, "P_batt_peak_W": 87.05946819265839,
+                 "P_batt_rms_W": 60.48819536266843, "C_rate_peak": 0.1569679095315684,
+                 "SOC_final": 0.7999130463012755, "loss_motor_J": 25.622259320804936,
+                 "loss_chopper_J": 10.291782268492623, "loss_gear_J": 15.562348623489745,
+                 "loss_battery_J": 0.2471024306339448, "speed_rms_error_m_s": 0.022437506692880513,
+                 "distance_m": 1.301734852496062},
+}
+
+
+def by_design(run) -> dict:
+    """(cells in parallel, gear ratio) -> KPIs of the ok points."""
+    return {(r["changes"]["powertrain.battery.cells_parallel"], r["changes"]["powertrain.gearbox.ratio"]): r["kpis"]
+            for r in run.rows if r["status"] == "ok"}
+
+
 def test_serial_run_writes_store_table_plots_and_report(serial):
     assert serial.ran == 4 and serial.invalid == 0
     assert all(r["status"] == "ok" for r in serial.rows)
-    kpis = kpis_by_id(serial)
+    kpis = by_design(serial)
+    assert sorted(kpis) == sorted(SERIAL_KPIS)
+    for design, expected in SERIAL_KPIS.items():
+        for name, value in expected.items():
+            assert kpis[design][name] == pytest.approx(value, rel=1e-6), (design, name)   # regression values
     for k in kpis.values():
-        assert k["Wh_per_km"] > 0 and 0.0 <= k["SOC_min"] <= k["SOC_final"] + 1e-12 <= 1.0
-        assert abs(k["energy_closure_rel_error"]) < 1e-3 and k["completed"]
-    assert len({round(k["Wh_per_km"], 9) for k in kpis.values()}) == 4        # the parameters took effect
-    capacities = sorted({k["battery_capacity_Ah"] for k in kpis.values()})
-    assert capacities == [10.0, 20.0]                                          # 4 and 8 cells of 2.5 A h
+        assert 0.0 <= k["SOC_min"] <= k["SOC_final"] + 1e-12 <= 1.0 and k["completed"]
+        # measured -3.06e-6 to -3.74e-6 (the four points)
+        assert abs(k["energy_closure_rel_error"]) < 4e-5
+        assert k["Wh_per_km"] == pytest.approx(k["E_batt_J"] / 3.6 / k["distance_m"], rel=1e-12)
+        assert k["Wh_per_tkm"] == pytest.approx(k["Wh_per_km"] / (k["vehicle_mass_kg"] / 1000.0), rel=1e-12)
+        assert k["vehicle_mass_kg"] == 109.0 and k["E_regen_batt_J"] == 0.0 and k["mission_time_s"] == 3.0
+        # the drive is current (torque) controlled below its limits: every design gets the same wheel
+        # torques, so the same motion and the same mechanical losses (measured spread 6e-13 relative)
+        assert k["distance_m"] == pytest.approx(kpis[(4, 70.0)]["distance_m"], rel=1e-9)
+        assert k["loss_rolling_J"] == pytest.approx(kpis[(4, 70.0)]["loss_rolling_J"], rel=1e-9)
+        assert k["tau_wheel_peak_Nm"] == pytest.approx(kpis[(4, 70.0)]["tau_wheel_peak_Nm"], rel=1e-9)
+    for ratio in (70.0, 78.71):
+        four, eight = kpis[(4, ratio)], kpis[(8, ratio)]
+        # twice the cells in parallel: twice the capacity and the pack energy, exactly (4 and 8 x 2.5 A h)
+        assert (four["battery_capacity_Ah"], eight["battery_capacity_Ah"]) == (10.0, 20.0)
+        assert eight["battery_energy_Wh"] == 2.0 * four["battery_energy_Wh"]
+        # ... half the pack resistance at about the same current: half the battery loss, half the C-rate
+        # and half the SOC drop from the initial 0.8 (measured 0.4984, 0.4990, 0.4993)
+        assert eight["loss_battery_J"] / four["loss_battery_J"] == pytest.approx(0.5, abs=0.01)
+        assert eight["C_rate_peak"] / four["C_rate_peak"] == pytest.approx(0.5, abs=0.01)
+        assert (0.8 - eight["SOC_final"]) / (0.8 - four["SOC_final"]) == pytest.approx(0.5, abs=0.01)
+        assert eight["E_batt_J"] < four["E_batt_J"]
+        # the motor and gear losses do not depend on the pack at one gear ratio
+        assert eight["loss_gear_J"] == pytest.approx(four["loss_gear_J"], rel=1e-9)
     for name in ("results.sqlite", "points.csv", "report.md", "pareto.png", "sensitivity.png",
                  "heatmap_Wh_per_km.png", "soc_best.png"):
         assert (serial.out / name).is_file(), name
@@ -181,3 +245,60 @@ def test_a_dead_local_worker_process_is_replaced_and_its_point_rerun(tmp_path):
     assert sorted(r["id"] for r in rows) == ["a", "b", "crashes"]
     assert all(r["status"] == "ok" for r in rows)
     assert (tmp_path / "crashes" / "crashed-once").exists()
+
+
+def test_a_failed_point_is_retried_on_a_rerun_and_finished_ones_are_not(tmp_path, monkeypatch):
+    """A point that fails (here: its powertrain FMU is missing on the first run, as after a failed copy)
+    is stored as failed; the rerun runs that point again, and only that one, and it ends ok."""
+    import dataclasses
+
+    from cosim import sweep
+
+    study = tmp_path / "study.toml"
+    study.write_text(f'[study]\nbase = "{BASE}"\ndesign = "list"\n[fixed]\n"simulation.t_end_s" = 2.0\n'
+                     '[[point]]\n"powertrain.gearbox.ratio" = 70.0\n[[point]]\n"powertrain.gearbox.ratio" = 78.71\n')
+    real_run_point, calls = sweep.run_point, []
+
+    def missing_fmu_for_70(job):
+        calls.append(job.id)
+        if job.changes["powertrain.gearbox.ratio"] == 70.0:
+            job = dataclasses.replace(job, fmus={**job.fmus, "powertrain": str(tmp_path / "gone" / "Powertrain.fmu")})
+        return real_run_point(job)
+
+    monkeypatch.setattr(sweep, "run_point", missing_fmu_for_70)
+    out = tmp_path / "out"
+    first = run_study(study, out, workers=1, progress=False)
+    status = {r["changes"]["powertrain.gearbox.ratio"]: r for r in first.rows}
+    assert first.ran == 2 and status[70.0]["status"] == "failed" and status[78.71]["status"] == "ok"
+    assert "Powertrain.fmu" in status[70.0]["error"] and status[70.0]["kpis"] == {}
+    failed_id, ok_id = status[70.0]["id"], status[78.71]["id"]
+    with sqlite3.connect(out / "results.sqlite") as db:
+        before = dict(db.execute("SELECT id, finished_at FROM points").fetchall())
+    ok_csv = out / "points" / ok_id / "results.csv"
+    ok_mtime = ok_csv.stat().st_mtime_ns
+
+    calls.clear()
+
+    def recorded(job):
+        calls.append(job.id)
+        return real_run_point(job)
+
+    monkeypatch.setattr(sweep, "run_point", recorded)
+    second = run_study(study, out, workers=1, progress=False)
+    assert calls == [failed_id]                                  # only the failed point ran again
+    assert second.ran == 1 and second.skipped == 1 and second.invalid == 0
+    rows = {r["id"]: r for r in second.rows}
+    assert set(rows) == {failed_id, ok_id} and all(r["status"] == "ok" for r in rows.values())
+    assert rows[failed_id]["error"] == "" and rows[failed_id]["kpis"]["completed"]
+    # regression value (commit 7498880) of the retried point, and its closure (measured -7.4e-7)
+    assert rows[failed_id]["kpis"]["Wh_per_km"] == pytest.approx(45.084614746618584, rel=1e-6)
+    assert abs(rows[failed_id]["kpis"]["energy_closure_rel_error"]) < 8e-6
+    assert rows[ok_id]["kpis"] == status[78.71]["kpis"]              # the finished point kept its row
+    with sqlite3.connect(out / "results.sqlite") as db:
+        after = dict(db.execute("SELECT id, finished_at FROM points").fetchall())
+        stored = dict(db.execute("SELECT id, status FROM points").fetchall())
+    assert stored == {failed_id: "ok", ok_id: "ok"}
+    assert after[ok_id] == before[ok_id] and after[failed_id] > before[failed_id]
+    assert ok_csv.stat().st_mtime_ns == ok_mtime                     # its results were not rewritten
+    # the two gear ratios give different designs (the retried point's parameters took effect)
+    assert rows[failed_id]["kpis"]["Wh_per_km"] != pytest.approx(rows[ok_id]["kpis"]["Wh_per_km"], rel=1e-6)

@@ -4,19 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import sympy  # noqa: F401  (a test dependency: without it these tests must fail, not skip)
 from scipy.integrate import solve_ivp
 
 from gnt_fmu.integration import Tolerances
 from gnt_fmu.simulation import simulate
+from gnt_fmu.symbolic import SymbolicGNT
 
 from conftest import make_vehicle
 
 
 @pytest.mark.parametrize("n", [0, 1, 2])
 def test_differential_torque_turn_matches_symbolic_model(n):
-    pytest.importorskip("sympy")
-    from gnt_fmu.symbolic import SymbolicGNT
-
     vehicle = make_vehicle(n, hitch_offsets=[0.2, -0.1][:n] or None)
     sym = SymbolicGNT(vehicle.segments, g=vehicle.environment.g)
     res = simulate(vehicle, 0.10, 0.11, t_end=25.0, dt_out=0.5, tolerances=Tolerances(rtol=1e-11, atol=1e-12))

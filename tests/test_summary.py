@@ -1,0 +1,71 @@
+"""The co-simulation's energy summary against a hand-made balance: every term enters the closure with
+its sign, the LuGre terms only for a LuGre vehicle, Wh/km from its definition (no FMU needed)."""
+from __future__ import annotations
+
+import pytest
+
+from cosim.summary import LOSSES, summarize
+
+# A balance made up so that each term is a distinct power of two [J]: the closure residual then says
+# exactly which term was dropped or counted with the wrong sign.
+TERMS = {"powertrain.E_loss_motor": 1.0, "powertrain.E_loss_chopper": 2.0, "powertrain.E_loss_gear": 4.0,
+         "powertrain.E_loss_batt": 8.0, "powertrain.E_aux": 16.0, "gnt.E_drag": 32.0, "gnt.E_roll": 64.0,
+         "gnt.E_brake": 128.0, "powertrain.E_stored": 256.0}
+KE0, KE1, PE0, PE1 = 10.0, 522.0, 3.0, 1027.0     # dKE = 512 J, dPE = 1024 J
+
+
+def final_values(extra: float = 0.0, **more) -> dict:
+    accounted = sum(TERMS.values()) + (KE1 - KE0) + (PE1 - PE0) + sum(more.values())
+    return {**TERMS, **more, "powertrain.E_batt": accounted + extra, "driver.distance": 250.0,
+            "gnt.KE": KE1, "gnt.PE": PE1, "powertrain.E_regen_batt": 7.0, "powertrain.E_wheel": 600.0,
+            "gnt.E_mech": 599.0, "powertrain.SOC": 0.75, "powertrain.E_lost_speed_floor": 0.5,
+            "powertrain.E_lost_soc_ceiling": 0.25}
+
+
+def test_closed_balance_has_zero_closure_error():
+    s = summarize(final_values(), {"gnt.KE": KE0, "gnt.PE": PE0})
+    assert s["energy_closure_rel_error"] == 0.0
+    assert s["delta_KE_J"] == 512.0 and s["delta_PE_J"] == 1024.0
+    assert {k: s[k] for k in LOSSES} == {k: TERMS[c] for k, c in LOSSES.items()}
+
+
+@pytest.mark.parametrize("column", list(TERMS))
+def test_every_term_enters_the_closure_with_its_sign(column):
+    """Doubling one term leaves a residual of exactly minus that term: a dropped term or a wrong sign
+    gives another number."""
+    values = final_values()
+    e_batt = values["powertrain.E_batt"]
+    values[column] *= 2.0
+    s = summarize(values, {"gnt.KE": KE0, "gnt.PE": PE0})
+    assert s["energy_closure_rel_error"] * e_batt == pytest.approx(-TERMS[column], rel=1e-12)
+
+
+def test_kinetic_and_potential_energy_enter_as_changes():
+    s = summarize(final_values(extra=0.0), {"gnt.KE": KE0 + 1.0, "gnt.PE": PE0 + 2.0})
+    e_batt = final_values()["powertrain.E_batt"]
+    assert s["energy_closure_rel_error"] * e_batt == pytest.approx(3.0, rel=1e-12)   # 1 J and 2 J less accounted
+
+
+def test_lugre_vehicle_adds_slip_loss_and_bristle_energy():
+    values = final_values(**{"gnt.E_slip": 2048.0, "gnt.E_bristle": 4096.0})
+    s = summarize(values, {"gnt.KE": KE0, "gnt.PE": PE0})
+    assert s["energy_closure_rel_error"] == 0.0 and s["loss_slip_J"] == 2048.0
+    values["gnt.E_bristle"] = 0.0                     # without the bristles the balance is 4096 J short
+    s = summarize(values, {"gnt.KE": KE0, "gnt.PE": PE0})
+    assert s["energy_closure_rel_error"] * values["powertrain.E_batt"] == pytest.approx(4096.0, rel=1e-12)
+
+
+def test_rolling_vehicle_has_no_slip_terms():
+    s = summarize(final_values(), {"gnt.KE": KE0, "gnt.PE": PE0})
+    assert "loss_slip_J" not in s
+
+
+def test_energy_per_distance_and_lost_regeneration():
+    values = final_values()
+    s = summarize(values, {})
+    assert s["Wh_per_km"] == pytest.approx(values["powertrain.E_batt"] / 3600.0 / 0.25, rel=1e-15)
+    assert s["E_lost_regen_limits_J"] == {"speed_floor": 0.5, "soc_ceiling": 0.25}
+    assert (s["E_regen_batt_J"], s["final_SOC"], s["wheel_work_powertrain_J"], s["wheel_work_vehicle_J"]) == \
+        (7.0, 0.75, 600.0, 599.0)
+    assert s["E_stored_J"] == 256.0
+    assert summarize({**values, "powertrain.E_batt": 0.0}, {})["energy_closure_rel_error"] is None
