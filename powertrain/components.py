@@ -46,7 +46,7 @@ def steady_voltage(i: float, w_m: float, motor) -> float:
     return motor.Ra_ohm * i + brush_drop(i, motor) + motor.kt_Nm_per_A * w_m
 
 
-def regeneration_floor_current(w_m: float, motor, r_on: float = 0.0) -> float:
+def regeneration_floor_current(w_m: float, motor, r_on: float) -> float:
     """Largest generating current |i| [A] that the back-EMF can push through the bridge.
 
     Regeneration pushes power into the bus only while the back-EMF beats the

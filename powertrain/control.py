@@ -225,7 +225,7 @@ def _make_plan(pt, pack, omega, tau_cmd, soc, v1, v2, hold) -> Plan:
 def duty_current_bound(v_max: float, w_m: float, sign: float, motor) -> float:
     """Largest current magnitude [A] of sign ``sign`` that a motor voltage of at most ``v_max`` [V] holds
     at motor speed ``w_m``, with the full brush drop (the rule of the overspeed cause as well)."""
-    back_emf = motor.kt_Nm_per_A * abs(w_m) * (1.0 if sign * w_m >= 0 else -1.0)
+    back_emf = motor.kt_Nm_per_A * sign * w_m        # against the current; helping it when of the other sign
     return max(v_max - back_emf - motor.V_brush_V, 0.0) / motor.Ra_ohm
 
 

@@ -69,3 +69,19 @@ def test_energy_per_distance_and_lost_regeneration():
         (7.0, 0.75, 600.0, 599.0)
     assert s["E_stored_J"] == 256.0
     assert summarize({**values, "powertrain.E_batt": 0.0}, {})["energy_closure_rel_error"] is None
+
+
+def test_summary_keys_and_values_of_the_contract():
+    """summary.json's keys are a contract: each with its value, and the initial state defaulting to 0 J."""
+    values = final_values()
+    s = summarize(values, {})                          # no initial values: KE and PE from 0 J
+    assert s["E_batt_J"] == values["powertrain.E_batt"] and s["distance_m"] == 250.0
+    assert s["delta_KE_J"] == KE1 and s["delta_PE_J"] == PE1
+
+
+@pytest.mark.parametrize("distance, expected", [(0.0, None), (-3.0, None), (0.5, 2.0), (1.0, 1.0)])
+def test_energy_per_km_only_for_a_run_that_moved_forward(distance, expected):
+    """Wh/km is defined for a positive distance, also below 1 m (here E_batt is 1 Wh: 2000 and 1000 Wh/km)."""
+    values = {**final_values(), "powertrain.E_batt": 3600.0, "driver.distance": distance}
+    value = summarize(values, {})["Wh_per_km"]
+    assert value is None if expected is None else value == pytest.approx(1000.0 * expected, rel=1e-15)
