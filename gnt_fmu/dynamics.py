@@ -49,8 +49,7 @@ class ReducedEquations:
     """Terms of eq. 4.78 at one state, and the powers found on the way.
 
     ``Mbar`` (2, 2) [kg m2]; ``Cbar``, ``Gbar``, ``Qbar`` (2,) [N m] on the
-    left-hand side; ``p_grav`` (= Gbar . nu), ``p_roll``, ``p_drag`` [W];
-    ``drag_force`` per body [N].
+    left-hand side; ``p_grav`` (= Gbar . nu), ``p_roll``, ``p_drag`` [W].
     """
 
     m11: float
@@ -62,7 +61,6 @@ class ReducedEquations:
     p_grav: float
     p_roll: float
     p_drag: float
-    drag_force: list
 
     @property
     def Mbar(self) -> np.ndarray:
@@ -83,7 +81,6 @@ def reduced_equations(params, tw, grads, mus, applied=None) -> ReducedEquations:
     m11 = m12 = m22 = 0.0
     c1 = c2 = g1 = g2 = q1 = q2 = 0.0
     p_grav = p_roll = p_drag = 0.0
-    drag_force = []
     g, v_eps_roll, v_eps_drag = params.g, params.v_eps_roll, params.v_eps_drag
     for i in range(len(tw.w)):
         w, v = tw.w[i], tw.v[i]
@@ -99,7 +96,7 @@ def reduced_equations(params, tw, grads, mus, applied=None) -> ReducedEquations:
         mu_r, mu_l = mus[i]
         rw, rv, pr = forces.rolling_resistance(mu_r, mu_l, half_load * cos_r, half_load * cos_l, b, w, v,
                                                v_eps_roll)
-        dw, dv, pd, fd = forces.aerodynamic_drag(params.drag_coef[i], a, w, v, v_eps_drag)
+        dw, dv, pd, _ = forces.aerodynamic_drag(params.drag_coef[i], a, w, v, v_eps_drag)
         # projection with K_i^T (eq. 4.74-4.77 in O(N) form)
         m11 += k11 * mw * k11 + k21 * mv * k21
         m12 += k11 * mw * k12 + k21 * mv * k22
@@ -116,9 +113,8 @@ def reduced_equations(params, tw, grads, mus, applied=None) -> ReducedEquations:
         p_grav -= gw * w + gv * v
         p_roll += pr
         p_drag += pd
-        drag_force.append(fd)
     return ReducedEquations(m11=m11, m12=m12, m22=m22, Cbar=(c1, c2), Gbar=(g1, g2), Qbar=(q1, q2), p_grav=p_grav,
-                            p_roll=p_roll, p_drag=p_drag, drag_force=drag_force)
+                            p_roll=p_roll, p_drag=p_drag)
 
 
 def kinetic_energy(tw, Mw, Mv) -> float:

@@ -111,7 +111,6 @@ class Pack:
         b = battery
         self.b = b
         ns, np_ = b.cells_series, b.cells_parallel
-        self.ns = ns
         self.R0 = ns * b.R0_ohm / np_
         self.R1, self.C1 = ns * b.R1_ohm / np_, b.C1_F * np_ / ns
         self.R2, self.C2 = ns * b.R2_ohm / np_, b.C2_F * np_ / ns

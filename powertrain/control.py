@@ -154,11 +154,11 @@ def _make_plan(pt, pack, omega, tau_cmd, soc, v1, v2, hold) -> Plan:
             bounds = ()
         elif braking:
             sign[s] = math.copysign(1.0, w)
-            a = -sign[s] * i_req if -sign[s] * i_req > 0 else 0.0     # generating current magnitude
+            a = -sign[s] * i_req                                      # generating: > 0 by the test above
             bounds = ((SPEED_FLOOR, regeneration_floor_current(w_m, m, c.R_on_ohm)), (MOTOR_CURRENT, m.I_max_A),
                       (CHOPPER_CURRENT, c.I_max_A))
         else:
-            sign[s] = math.copysign(1.0, i_req) if i_req != 0 else 1.0
+            sign[s] = math.copysign(1.0, i_req)
             a = abs(i_req)
             bounds = ((DRIVE_MOTOR_CURRENT, m.I_max_A), (DRIVE_CHOPPER_CURRENT, c.I_max_A),   # at the EMF: the
                       (DRIVE_VOLTAGE, duty_current_bound(c.duty_max * emf, w_m, sign[s], m)))  # sag comes later

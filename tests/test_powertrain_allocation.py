@@ -161,3 +161,109 @@ def test_small_regeneration_into_a_full_pack_is_cut_too():
     assert held.cause == [control.SPEED_FLOOR] * 2 and held.i_ref == [0.0, 0.0]
     assert held.lost_wheel[0][control.SOC_CEILING] == 0.0
     assert held.lost_wheel[0][control.SPEED_FLOOR] == pytest.approx(held.tau_brake[0] * 0.003, rel=1e-12)
+
+
+# ------------------------------------------------------------------ each wheel on its own
+def test_the_right_wheel_alone_is_limited_like_the_left():
+    """Either wheel alone meets the battery limits: the right one braking into a full pack, the right one
+    driving into an empty one (the other wheel idle)."""
+    m = model(soc_initial=0.95)
+    pt, pack = m.pt, m.drive.pack
+    full = control.make_plan(pt, pack, (3.0, 3.0), (-10.0, 0.5), pt.battery.soc_max, 0.0, 0.0)
+    assert full.braking == [True, False] and full.cause[0] == control.SOC_CEILING and full.i_ref[0] == 0.0
+    empty = control.make_plan(pt, pack, (3.0, 3.0), (20.0, 0.0), pt.battery.soc_min, 0.0, 0.0)
+    assert empty.cause[0] == control.SOC_FLOOR and empty.i_ref[0] == 0.0
+
+
+def test_discharge_limit_scales_only_the_driving_wheel():
+    """One wheel drives at the battery's discharge limit while the other regenerates: the drive current is
+    scaled down, the regeneration current is untouched (it is the charging side's business)."""
+    m = model(I_discharge_max_A=2.0)
+    pt, pack = m.pt, m.drive.pack
+    plan = control.make_plan(pt, pack, (3.0, 3.0), (-6.0, 40.0), 0.8, 0.0, 0.0)
+    alone = control.make_plan(pt, pack, (3.0, 3.0), (-6.0, 0.0), 0.8, 0.0, 0.0)
+    assert plan.braking == [True, False] and plan.cause[1] in (control.DISCHARGE_LIMIT, control.VOLTAGE_FLOOR)
+    assert plan.i_ref[0] == pytest.approx(alone.i_ref[0], rel=1e-12)
+    right = control.make_plan(pt, pack, (3.0, 3.0), (40.0, -6.0), 0.8, 0.0, 0.0)     # mirrored
+    assert right.cause[0] == plan.cause[1] and right.i_ref[0] == pytest.approx(plan.i_ref[1], rel=1e-12)
+
+
+@pytest.mark.parametrize("soc_offset", [0.0, -1e-9])
+def test_an_empty_pack_cuts_even_a_small_drive_and_flags_both_wheels(soc_offset):
+    """At the SOC floor (exactly, or below) a drive request of less than 1 A is cut to nothing, and both
+    wheels are flagged, also the one with no request."""
+    m = model()
+    pt, pack = m.pt, m.drive.pack
+    soc = pt.battery.soc_min + soc_offset
+    plan = control.make_plan(pt, pack, (3.0, 3.0), (0.6, 0.0), soc, 0.0, 0.0)
+    free = control.make_plan(pt, pack, (3.0, 3.0), (0.6, 0.0), 0.8, 0.0, 0.0)
+    assert 0.0 < free.i_ref[0] < 1.0
+    assert plan.i_ref[0] == 0.0 and plan.cause == [control.SOC_FLOOR, control.SOC_FLOOR]
+
+
+def test_charge_acceptance_is_capped_by_the_voltage_ceiling():
+    """Charging near the top of the pack's voltage window: the accepted current is (V_max - EMF) / R0,
+    below the charge current limit, and the regeneration is cut to it (cause 4)."""
+    m = model(I_charge_max_A=100.0)
+    pt, pack = m.pt, m.drive.pack
+    soc = 0.5
+    emf = pack.V_max - 0.05                           # RC voltages put the EMF 50 mV below the ceiling
+    v1 = pack.ocv(soc) - emf
+    accept = 0.05 / pack.R0                           # 2.857 A, by hand
+    plan = control.make_plan(pt, pack, (6.0, 6.0), (-25.0, -25.0), soc, v1, 0.0)
+    assert plan.cause == [control.CHARGE_LIMIT] * 2
+    v, i, _ = pack.terminal(emf, *control.bus_draw(pt, plan.i_ref, (6.0, 6.0)))
+    assert i == pytest.approx(-accept, rel=1e-9) and v == pytest.approx(pack.V_max, rel=1e-12)
+
+
+def test_ideal_pack_accepts_up_to_the_charge_limit():
+    """An ideal source (R0 = 0) has no voltage ceiling term: only the charge current limit acts."""
+    m = model(R0_ohm=0.0, I_charge_max_A=1.0)
+    pt, pack = m.pt, m.drive.pack
+    plan = control.make_plan(pt, pack, (6.0, 6.0), (-25.0, -25.0), 0.5, 0.0, 0.0)
+    assert plan.cause == [control.CHARGE_LIMIT] * 2
+    _, i, _ = pack.terminal(pack.ocv(0.5), *control.bus_draw(pt, plan.i_ref, (6.0, 6.0)))
+    assert i == pytest.approx(-1.0, rel=1e-9)
+
+
+def test_a_held_wheel_keeps_its_cause_beside_a_regenerating_one():
+    """Into a full pack: the regenerating wheel is cut by the SOC ceiling, the wheel held at standstill
+    stays with the speed floor (nothing of it was cut by the pack)."""
+    m = model(soc_initial=0.95)
+    pt, pack = m.pt, m.drive.pack
+    plan = control.make_plan(pt, pack, (0.003, 3.0), (-5.0, -5.0), pt.battery.soc_max, 0.0, 0.0)
+    assert plan.cause == [control.SPEED_FLOOR, control.SOC_CEILING]
+
+
+def test_near_standstill_a_light_request_is_not_regenerative_braking():
+    """Below half the standstill speed an unheld braking request is not regeneration (nothing to recover):
+    the drive meets it as a torque."""
+    m = model()
+    pt, pack = m.pt, m.drive.pack
+    free = control._make_plan(pt, pack, (0.002, 0.002), (-0.05, -0.05), 0.8, 0.0, 0.0, [False, False])
+    assert free.braking == [False, False]
+
+
+def test_braking_near_the_no_load_speed_is_not_duty_limited():
+    """At 7.3 rad/s the duty range leaves a drive current of about 1 A, but that bound is for driving:
+    regeneration there (4 A) is limited by its own causes, never by the drive voltage (13)."""
+    m = model()
+    pt, pack = m.pt, m.drive.pack
+    plan = control.make_plan(pt, pack, (7.3, 7.3), (-20.0, -20.0), 0.8, 0.0, 0.0)
+    drive_bound = control.duty_current_bound(H.duty * pack.ocv(0.8), H.G * 7.3, 1.0, pt.motor)   # 1.3 A
+    assert plan.braking == [True, True] and control.DRIVE_VOLTAGE not in plan.cause
+    assert -plan.i_ref[0] > drive_bound + 1.0
+
+
+def test_a_small_drive_current_is_duty_limited_too():
+    """Just below the no-load speed, where the duty range holds less than 1 A, a request of more is cut
+    to the bound (13), however small."""
+    m = model()
+    pt, pack = m.pt, m.drive.pack
+    emf = pack.ocv(0.8)
+    from scipy.optimize import brentq
+
+    w = brentq(lambda w: control.duty_current_bound(H.duty * emf, H.G * w, 1.0, pt.motor) - 0.5, 5.0, 7.5)
+    plan = control.make_plan(pt, pack, (w, w), (1.5, 1.5), 0.8, 0.0, 0.0)
+    assert plan.cause == [control.DRIVE_VOLTAGE] * 2
+    assert 0.0 < plan.i_ref[0] < 0.5                  # below the bound at the EMF: the loaded bus sags

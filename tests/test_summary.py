@@ -85,3 +85,9 @@ def test_energy_per_km_only_for_a_run_that_moved_forward(distance, expected):
     values = {**final_values(), "powertrain.E_batt": 3600.0, "driver.distance": distance}
     value = summarize(values, {})["Wh_per_km"]
     assert value is None if expected is None else value == pytest.approx(1000.0 * expected, rel=1e-15)
+
+
+def test_undefined_values_are_shown_as_not_available():
+    from cosim.summary import shown
+
+    assert shown(None, ".2f") == "n/a" and shown(22.04166, ".2f") == "22.04" and shown(1.37e-5, ".2e") == "1.37e-05"
