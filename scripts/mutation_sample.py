@@ -47,6 +47,10 @@ def main(argv) -> int:
     status = results()
     names = selection(status, "--all" in argv)
     print(score(status, names) if "--score" in argv else "\n".join(names))
+    if "--score" in argv and all(status[n] == "no tests" for n in names):
+        print("no test reached a mutant: the tests imported the unmutated sources (a stale mutants/ folder "
+              "without tests/? remove mutants/ and rerun)", file=sys.stderr)
+        return 1
     return 0
 
 
