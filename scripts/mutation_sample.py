@@ -5,6 +5,7 @@ the mechanics modules' mutants (dynamics, forces, power: every third by name; th
 integrations and cost about ten times more per mutant). ``--all`` selects every mutant.
 
     python scripts/mutation_sample.py [--all]      # the names, one per line
+    python scripts/mutation_sample.py --mechanics  # the mechanics' sample only
     python scripts/mutation_sample.py --score      # counts per module and the score of the selection
 """
 from __future__ import annotations
@@ -46,6 +47,8 @@ def score(status: dict[str, str], names: list[str]) -> str:
 def main(argv) -> int:
     status = results()
     names = selection(status, "--all" in argv)
+    if "--mechanics" in argv:
+        names = [n for n in names if n.startswith(MECHANICS)]
     print(score(status, names) if "--score" in argv else "\n".join(names))
     if "--score" in argv and all(status[n] == "no tests" for n in names):
         print("no test reached a mutant: the tests imported the unmutated sources (a stale mutants/ folder "
