@@ -237,20 +237,36 @@ def tightest_discharge_limit(current_ok, voltage_ok) -> tuple[float, int]:
 
 
 def _limit_duty_on_the_loaded_bus(plan, magnitude, sign, omega, pt, pack, emf, currents) -> None:
-    """The bridge applies at most duty_max times the terminal voltage, which sags under the load: each
-    driving current becomes the fixed point a = min(request, bound(V_bus(a))) (the bound falls as the
-    currents, and the sag, grow; the iteration contracts by about R0 / Ra)."""
-    m, g, c = pt.motor, pt.gearbox, pt.chopper
+    """The bridge applies at most duty_max times the terminal voltage, which sags under the load.
+
+    Each driving current is a_s(V) = min(request_s, bound_s(duty_max V)) at the bus voltage V, and V
+    is the terminal voltage those currents leave, V = V_bus(a(V)). a(V) grows with V and V_bus falls
+    as the currents grow, so V_bus(a(V)) - V falls: one root, found by bisection on V in
+    [0, V_bus(a(0))]. (A plain fixed-point iteration contracts only by about R0 / Ra and cycles
+    between two currents on a pack with a large R0.)
+    """
     driving = [s for s in (0, 1) if not plan.braking[s] and magnitude[s] > 0.0]
     requested = list(magnitude)
-    for _ in range(100):
-        v_bus = pack.terminal(emf, *bus_draw(pt, currents(), omega))[0]
-        change = 0.0
+
+    def bus_voltage_at(v: float) -> float:          # the currents a(v) are left in magnitude
         for s in driving:
-            a = min(requested[s], duty_current_bound(c.duty_max * v_bus, g.ratio * omega[s], sign[s], m))
-            change, magnitude[s] = max(change, abs(a - magnitude[s])), a
-        if change <= 1e-13 * max(1.0, *requested):
-            break
+            magnitude[s] = min(requested[s], duty_current_bound(pt.chopper.duty_max * v, pt.gearbox.ratio * omega[s],
+                                                                sign[s], pt.motor))
+        return pack.terminal(emf, *bus_draw(pt, currents(), omega))[0]
+
+    if not driving:
+        return
+    bus_voltage_at(pack.terminal(emf, *bus_draw(pt, currents(), omega))[0])   # at the requests' own voltage
+    if all(magnitude[s] == requested[s] for s in driving):
+        return                                      # the requests hold at the voltage they leave: the root
+    lo, hi = 0.0, max(bus_voltage_at(0.0), 0.0)
+    for _ in range(80):                             # 2^-80 of the bracket: round-off
+        mid = 0.5 * (lo + hi)
+        if bus_voltage_at(mid) > mid:
+            lo = mid
+        else:
+            hi = mid
+    bus_voltage_at(lo)                              # the currents at the root (from below: within limits)
     for s in driving:
         if magnitude[s] < requested[s] * (1.0 - 1e-12):
             plan.cause[s] = DRIVE_VOLTAGE
