@@ -23,8 +23,8 @@ from gnt_fmu import GNTModel, load_vehicle
 from powertrain import load_powertrain
 from powertrain.model import N_STATE, PowertrainModel
 
-from .driver import Driver
-from .driver_config import load_driver
+from gnt_driver.model import Driver
+from gnt_driver.config import load_driver
 
 
 class Monolithic:
@@ -53,9 +53,8 @@ class Monolithic:
         plan = self.power.drive.plan(omega, tau_cmd, x_pt[4], x_pt[2], x_pt[3])   # soc, v1, v2
         point = self.power.drive.point(x_pt, omega, plan)
         u = np.array([point.tau_wheel[0], point.tau_wheel[1], plan.tau_brake[0], plan.tau_brake[1], 0.0, 0.0])
-        error, saturated = drv._error, drv._saturated
-        d_integral = 0.0 if (saturated > 0 and error > 0) or (saturated < 0 and error < 0) else error
-        return np.concatenate([veh.rhs(t, xv, u), self.power.drive.rhs(t, x_pt, omega, plan), [d_integral, v]])
+        return np.concatenate([veh.rhs(t, xv, u), self.power.drive.rhs(t, x_pt, omega, plan),
+                               [drv.integral_rate(), v]])
 
     def run(self, t_end: float | None = None, rtol: float = 1e-8, atol: float = 1e-9) -> dict:
         t_end = t_end or self.scenario.t_end

@@ -1,14 +1,16 @@
-"""One scenario end to end: build the FMUs, export the SSP, co-simulate, summarize, plot.
+"""One scenario end to end: build the FMUs, export the SSP, co-simulate, summarize.
 
 Used by ``gnt-cosim run`` and by scripts (the chapter-6 examples, studies);
-the data flow is scenario -> FMUs -> results.csv -> summary.json -> PNGs.
+the data flow is scenario -> FMUs -> results.csv -> summary.json. It draws
+nothing: the plots are the caller's (``gnt_cli.gnt_cosim.run_scenario`` draws
+the standard ones from the returned run and adds them to ``run.folder``).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
 
-from gnt_fmu.files import OutputFolder, write_json
+from gnt_kit.result_files import OutputFolder, write_json
 
 from . import master
 from .ssp import export_ssp
@@ -20,6 +22,7 @@ class ScenarioRun:
     result: master.RunResult
     summary: dict             # empty when the run stopped early
     out_dir: Path
+    folder: OutputFolder      # the claimed out_dir: add files written there to its manifest
 
     @property
     def results_csv(self) -> Path:
@@ -27,11 +30,11 @@ class ScenarioRun:
 
 
 def run_scenario(scenario, out_dir: str | Path, step: float | None = None, coupling: str | None = None,
-                 iterations: int | None = None, progress: bool = True, plots: bool = True,
+                 iterations: int | None = None, progress: bool = True,
                  fmus: dict | None = None) -> ScenarioRun:
     """Run ``scenario`` into ``out_dir``; ``fmus`` reuses FMUs built before (else built into out_dir/fmus).
 
-    ``out_dir`` is claimed first (:class:`gnt_fmu.files.OutputFolder`: it must be
+    ``out_dir`` is claimed first (:class:`gnt_kit.result_files.OutputFolder`, returned as ``folder``: it must be
     new, empty or hold only a previous run's files, which are replaced; every
     file written is listed in ``out_dir/manifest.json``). Raises ConfigError for
     an invalid vehicle, powertrain or driver file, ResultFileError for an
@@ -51,13 +54,9 @@ def run_scenario(scenario, out_dir: str | Path, step: float | None = None, coupl
                         iterations=scenario.iterations if iterations is None else iterations,
                         iteration_tol=scenario.iteration_tol)
     if not result.completed:
-        return ScenarioRun(result, {}, out)
+        return ScenarioRun(result, {}, out, folder)
     summary = summarize(result.final, result.initial)
     summary.update(wall_time_s=result.wall_time_s, real_time_factor=scenario.t_end / result.wall_time_s,
                    step_s=step or scenario.step, coupling=coupling or scenario.coupling)
     folder.add(write_json(out / "summary.json", summary))
-    if plots:
-        from .plots import write_plots
-
-        folder.add(*write_plots(out / "results.csv", summary, scenario, out))
-    return ScenarioRun(result, summary, out)
+    return ScenarioRun(result, summary, out, folder)

@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from gnt_fmu.validation import ConfigError, fmt, number, read_toml, table, unknown_keys
+from gnt_kit.config_files import ConfigError, fmt, number, read_toml, table, unknown_keys
 
 SCENARIO_DIR = Path(__file__).with_name("scenarios")
 COUPLINGS = ("gauss-seidel", "jacobi")

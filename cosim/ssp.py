@@ -11,7 +11,7 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from .master import CONNECTIONS, ORDER
+from .coupling import CONNECTIONS, ORDER
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"

@@ -107,7 +107,7 @@ def run_numeric(n, tolerances, repeats=3):
 
 
 def run_symbolic(n, full_space: bool, symbolic_parameters: bool = False):
-    from gnt_fmu.symbolic import SymbolicGNT
+    from gnt_crosscheck.symbolic import SymbolicGNT
 
     vehicle = scenario_vehicle(n)
     start = time.perf_counter()
@@ -204,7 +204,7 @@ def fmu_section():
 
     from gnt_fmu.config import vehicle_to_dict, vehicle_toml
     from gnt_fmu.simulation import simulate
-    from gnt_fmu_build import build_gnt_vehicle
+    from fmu_packaging import build_gnt_vehicle
 
     print(f"\n4. {T_END:g} s G3T through GNTVehicle.fmu in FMPy vs the direct simulation "
           f"(outputs sampled at the communication step, torques {FMU_TORQUES} N m)")

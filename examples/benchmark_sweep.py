@@ -17,8 +17,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from cosim.study import load_study  # noqa: E402
-from cosim.sweep import _local_results, prepare  # noqa: E402
+from gnt_studies.study import load_study  # noqa: E402
+from gnt_studies.executors import local_results  # noqa: E402
+from gnt_studies.runner import prepare  # noqa: E402
 
 STUDY = """[study]
 base = "{base}"
@@ -47,7 +48,7 @@ def main(argv=None):
         for workers in (1, 2):
             jobs, _, _ = prepare(study, Path(tmp) / f"w{workers}", log=lambda m: None)
             start = time.perf_counter()
-            rows = list(_local_results(jobs, workers))
+            rows = list(local_results(jobs, workers))
             wall = time.perf_counter() - start
             ok = sum(r["status"] == "ok" for r in rows)
             rates[workers] = len(rows) / wall * 60.0

@@ -34,7 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from cosim import master  # noqa: E402
 from cosim.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
-from cosim.variants import write_variant  # noqa: E402
+from gnt_studies.variants import write_variant  # noqa: E402
 from gnt_fmu import GNTModel, load_vehicle  # noqa: E402
 from gnt_fmu.results import read_csv  # noqa: E402
 from powertrain import load_powertrain  # noqa: E402

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from gnt_fmu.config import vehicle_from_dict  # noqa: E402
 from gnt_fmu.kinematics import ChainGeometry, chain_points, hitch_points  # noqa: E402
-from gnt_fmu.plots import draw_vehicle  # noqa: E402
+from gnt_plots.simulation import draw_vehicle  # noqa: E402
 
 
 def geometry_vehicle():

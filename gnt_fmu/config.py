@@ -47,12 +47,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .validation import ConfigError, fmt as _fmt, number as _number, number_list as _number_list  # noqa: F401
+from gnt_kit.config_files import ConfigError, fmt as _fmt, number as _number, number_list as _number_list  # noqa: F401
+from gnt_kit.config_files import read_toml, table as _table, unknown_keys as _unknown_keys
+
+from . import keys
 from .surfaces import LUGRE_KEYS, PRESETS as PRESET_SURFACES, LuGre, lugre_overrides, surface_named
-from .validation import read_toml, table as _table, unknown_keys as _unknown_keys
 
 FRICTION_MODELS = ("rolling", "lugre")
-SEGMENT_KEYS = ("a", "b", "L", "Lh", "m", "I", "r", "m_w", "I_w", "Cd", "A")
+SEGMENT_KEYS = tuple(keys.SEGMENT)
 
 
 @dataclass(frozen=True)
@@ -157,8 +159,6 @@ class Vehicle:
         return np.array([getattr(s, key) for s in self.segments], dtype=float)
 
 
-_SEGMENT_RULES = {"a": "finite", "b": "> 0", "L": "> 0", "Lh": "finite", "m": "> 0",
-                  "I": "> 0", "r": "> 0", "m_w": ">= 0", "I_w": ">= 0", "Cd": ">= 0", "A": ">= 0"}
 _SEGMENT_DEFAULTS = {"Cd": 0.0, "A": 0.0}
 
 
@@ -176,7 +176,7 @@ def _segments(problems: list[str], raw: dict) -> list[Segment]:
             continue
         _unknown_keys(problems, path, table, SEGMENT_KEYS)
         values = {}
-        for key, rule in _SEGMENT_RULES.items():
+        for key, declared in keys.SEGMENT.items():
             if key not in table:
                 if key in _SEGMENT_DEFAULTS:
                     values[key] = _SEGMENT_DEFAULTS[key]
@@ -186,7 +186,7 @@ def _segments(problems: list[str], raw: dict) -> list[Segment]:
                     problems.append(f"{path}{key}: missing (required)")
                 continue
             # the tractor's L and Lh are ignored, so only check they are numbers
-            effective = "finite" if (i == 0 and key in ("L", "Lh")) else rule
+            effective = "finite" if (i == 0 and key in ("L", "Lh")) else declared.rule
             values[key] = _number(problems, path + key, table[key], effective)
         if all(v is not None for v in values.values()) and len(values) == len(SEGMENT_KEYS):
             segments.append(Segment(**values))
@@ -198,8 +198,8 @@ def _segments(problems: list[str], raw: dict) -> list[Segment]:
 def _environment(problems: list[str], raw: dict) -> Environment:
     table = _table(problems, raw, "environment")
     _unknown_keys(problems, "environment.", table, ("g", "rho_air"))
-    g = _number(problems, "environment.g", table.get("g", 9.81), "> 0")
-    rho = _number(problems, "environment.rho_air", table.get("rho_air", 1.2), ">= 0")
+    g = _number(problems, "environment.g", table.get("g", 9.81), keys.ENVIRONMENT["g"].rule)
+    rho = _number(problems, "environment.rho_air", table.get("rho_air", 1.2), keys.ENVIRONMENT["rho_air"].rule)
     return Environment(g=g if g is not None else 9.81, rho_air=rho if rho is not None else 1.2)
 
 
@@ -211,11 +211,11 @@ def _terrain(problems: list[str], raw: dict, n_segments: int, base_dir: Path | N
     base_lugre = lugre_overrides(problems, "terrain.lugre", table.get("lugre"), surface.lugre if surface else LuGre())
     mu = table.get("mu_rr", surface.mu_rr if surface else 0.0)
     if isinstance(mu, list):
-        mu_list = _number_list(problems, "terrain.mu_rr", mu, n_segments, ">= 0") or [0.0] * n_segments
+        mu_list = _number_list(problems, "terrain.mu_rr", mu, n_segments, keys.TERRAIN["mu_rr"].rule) or [0.0] * n_segments
     else:
-        value = _number(problems, "terrain.mu_rr", mu, ">= 0")
+        value = _number(problems, "terrain.mu_rr", mu, keys.TERRAIN["mu_rr"].rule)
         mu_list = [value if value is not None else 0.0] * n_segments
-    slope = _number_list(problems, "terrain.slope", table.get("slope", [0.0, 0.0]), 2, "finite",
+    slope = _number_list(problems, "terrain.slope", table.get("slope", [0.0, 0.0]), 2, keys.TERRAIN["slope"].rule,
                          each="direction, [dh/dx, dh/dy]")
     heightmap = None
     if "heightmap" in table:
@@ -252,7 +252,8 @@ def _terrain(problems: list[str], raw: dict, n_segments: int, base_dir: Path | N
             problems.append(f"{path}: type {_fmt(kind)} is not a surface preset (available: "
                             f"{', '.join(PRESET_SURFACES)}), so it needs its own mu_rr")
             continue
-        mu_area = _number(problems, f"{path}.mu_rr", area.get("mu_rr", preset.mu_rr if preset else None), ">= 0")
+        mu_area = _number(problems, f"{path}.mu_rr", area.get("mu_rr", preset.mu_rr if preset else None),
+                          keys.TERRAIN["mu_rr"].rule)
         area_lugre = lugre_overrides(problems, f"{path}.lugre", area.get("lugre"),
                                      preset.lugre if preset else base_lugre)
         xs = _number_list(problems, f"{path}.x", area.get("x"), 2, "finite", each="bound, [x_min, x_max]")
@@ -272,14 +273,14 @@ def _initial(problems: list[str], raw: dict, n_segments: int) -> InitialState:
     table = _table(problems, raw, "initial")
     allowed = ("x", "y", "psi", "psi0", "beta", "omega_r0", "omega_l0")
     _unknown_keys(problems, "initial.", table, allowed)
-    scalars = {k: _number(problems, f"initial.{k}", table.get(k, 0.0))
+    scalars = {k: _number(problems, f"initial.{k}", table.get(k, 0.0), keys.INITIAL[k].rule)
                for k in ("x", "y", "omega_r0", "omega_l0")}
     scalars = {k: (v if v is not None else 0.0) for k, v in scalars.items()}
     if "psi" in table and ("beta" in table or "psi0" in table):
         problems.append("initial.psi: give either psi (headings) or psi0 and beta (joint angles), not both")
         psi = [0.0] * n_segments
     elif "psi" in table:
-        psi = _number_list(problems, "initial.psi", table["psi"], n_segments, "finite") or [0.0] * n_segments
+        psi = _number_list(problems, "initial.psi", table["psi"], n_segments, keys.INITIAL["psi"].rule) or [0.0] * n_segments
     else:
         psi0 = _number(problems, "initial.psi0", table.get("psi0", 0.0)) or 0.0
         beta = _number_list(problems, "initial.beta", table.get("beta", [0.0] * (n_segments - 1)),
@@ -303,7 +304,7 @@ def _options(problems: list[str], raw: dict) -> ModelOptions:
         values["friction_model"] = model
     for name in names:
         if name in table and name != "friction_model":
-            value = _number(problems, f"model.{name}", table[name], "> 0")
+            value = _number(problems, f"model.{name}", table[name], keys.MODEL[name].rule)
             if value is not None:
                 values[name] = value
     return replace(defaults, **values)
@@ -402,7 +403,7 @@ def vehicle_to_dict(vehicle: Vehicle) -> dict:
 
 def lugre_to_dict(lugre: LuGre) -> dict:
     """LuGre parameters under their file keys (``terrain.lugre``, ``[[terrain.areas]] lugre``)."""
-    return {key: getattr(lugre, name) for key, (name, _) in LUGRE_KEYS.items()}
+    return {key: getattr(lugre, declared.field) for key, declared in LUGRE_KEYS.items()}
 
 
 def vehicle_toml(raw: dict) -> str:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .files import write_json
+from gnt_kit.result_files import write_json
 from .variables import INPUTS, output_variables
 
 

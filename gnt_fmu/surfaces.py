@@ -12,14 +12,11 @@ import tomllib
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
-from .validation import fmt, number
+from gnt_kit.config_files import fmt, number
+
+from .keys import LUGRE as LUGRE_KEYS
 
 PRESETS_FILE = Path(__file__).with_name("presets") / "surfaces.toml"
-
-# file key -> (field, rule)
-LUGRE_KEYS = {"mu_s": ("mu_s", "> 0"), "mu_c": ("mu_c", "> 0"), "v_s_m_s": ("v_s", "> 0"),
-              "sigma0_per_m": ("sigma0", "> 0"), "sigma1_s_per_m": ("sigma1", ">= 0"),
-              "sigma2_s_per_m": ("sigma2", ">= 0")}
 
 
 @dataclass(frozen=True)
@@ -49,7 +46,7 @@ def _read_presets() -> dict[str, Surface]:
     raw = tomllib.loads(PRESETS_FILE.read_text())
     out = {}
     for name, table in raw.items():
-        lugre = LuGre(**{LUGRE_KEYS[k][0]: float(v) for k, v in table.items() if k in LUGRE_KEYS})
+        lugre = LuGre(**{LUGRE_KEYS[k].field: float(v) for k, v in table.items() if k in LUGRE_KEYS})
         out[name] = Surface(name, float(table["mu_rr"]), lugre, table.get("description", ""))
     return out
 
@@ -70,10 +67,9 @@ def lugre_overrides(problems: list[str], path: str, table, base: LuGre) -> LuGre
         if key not in LUGRE_KEYS:
             problems.append(f"{path}.{key}: unknown key (allowed: {', '.join(LUGRE_KEYS)})")
             continue
-        field, rule = LUGRE_KEYS[key]
-        checked = number(problems, f"{path}.{key}", value, rule)
+        checked = number(problems, f"{path}.{key}", value, LUGRE_KEYS[key].rule)
         if checked is not None:
-            values[field] = checked
+            values[LUGRE_KEYS[key].field] = checked
     result = replace(base, **values)
     if result.mu_c > result.mu_s:
         problems.append(f"{path}: mu_c = {result.mu_c:g} > mu_s = {result.mu_s:g}: the sliding friction "

@@ -10,26 +10,10 @@ Parameter names follow the vehicle file's key paths (``segment[2].m``,
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from gnt_kit.variables import Variable
 
+from . import keys
 from .model import INPUT_NAMES
-
-
-@dataclass(frozen=True)
-class Variable:
-    """A scalar variable: SI unit (FMI spelling), description, physical bounds.
-
-    ``depends_on`` (outputs only): the inputs with direct feedthrough, for the
-    model description's output dependencies; pose, speeds and energies are
-    states and depend on no input directly.
-    """
-
-    name: str
-    unit: str
-    description: str
-    min: float | None = None
-    max: float | None = None
-    depends_on: tuple[str, ...] = ()
 
 
 _TORQUES = ("tau_r0", "tau_l0")
@@ -39,7 +23,7 @@ _SLOPES = ("slope_x", "slope_y")
 # Physical bounds of the inputs (beyond them fmi2DoStep is an fmi2Error naming the input): no
 # drive or brake puts 1e5 N.m on a wheel, and a gradient of 10 is a slope of 84 degrees.
 TORQUE_MAX_NM = 1e5
-SLOPE_MAX = 10.0
+SLOPE_MAX = keys.SLOPE_MAX
 INPUTS = (
     Variable("tau_r0", "N.m", "drive torque on the right tractor wheel (positive drives forward)",
              min=-TORQUE_MAX_NM, max=TORQUE_MAX_NM),
@@ -130,61 +114,29 @@ def output_variables(n_segments: int, slip: bool = False) -> dict[str, Variable]
     return table
 
 
-_SEGMENT_PARAMETERS = (      # key, unit, description, physical bounds (min, max)
-    ("a", "m", "CoM ahead of the axle midpoint", -100.0, 100.0),
-    ("b", "m", "half track (axle midpoint to wheel centre)", 0.0, 100.0),
-    ("r", "m", "wheel radius", 0.0, 100.0),
-    ("m", "kg", "body mass without the wheels", 0.0, 1e6),
-    ("I", "kg.m2", "body yaw inertia about its CoM (wheel yaw inertia included)", 0.0, 1e8),
-    ("m_w", "kg", "mass of one wheel", 0.0, 1e5),
-    ("I_w", "kg.m2", "spin inertia of one wheel", 0.0, 1e6),
-    ("Cd", "1", "aerodynamic drag coefficient", 0.0, 100.0),
-    ("A", "m2", "frontal area", 0.0, 1e3),
-)
-
-
-_LUGRE_PARAMETERS = (       # key, unit, description, upper bound
-    ("mu_s", "1", "static (peak) friction coefficient", 10.0),
-    ("mu_c", "1", "Coulomb (sliding) friction coefficient", 10.0),
-    ("v_s_m_s", "m/s", "Stribeck velocity", 1e3), ("sigma0_per_m", "1/m", "bristle stiffness", 1e9),
-    ("sigma1_s_per_m", "s/m", "bristle damping", 1e6), ("sigma2_s_per_m", "s/m", "viscous slip friction", 1e6),
-)
-POSITION_MAX_M = 1e7           # 10 000 km from the origin
-ANGLE_MAX_RAD = 1e6            # headings accumulate over turns; 1e6 rad is 159 000 turns
-OMEGA_MAX_RAD_S = 1e3
-
-
 def parameter_variables(n_segments: int, slip: bool = False) -> list[Variable]:
     """Tunable-at-initialization parameters (masses, inertias, friction, drag, terrain,
-    initial state, numerics); the number of trailers and the hitch geometry
-    (L, Lh) and a height map are structural and fixed at build time."""
+    initial state, numerics), each from its key's declaration (:mod:`gnt_fmu.keys`); the
+    number of trailers and the hitch geometry (L, Lh) and a height map are structural and
+    fixed at build time."""
     params = []
     for i in range(n_segments):
         what = "tractor" if i == 0 else f"trailer {i}"
-        for key, unit, text, lower, upper in _SEGMENT_PARAMETERS:
-            params.append(Variable(f"segment[{i}].{key}", unit, f"{what}: {text}", min=lower, max=upper))
-    params += [Variable("environment.g", "m/s2", "gravitational acceleration", min=0.0, max=100.0),
-               Variable("environment.rho_air", "kg/m3", "air density", min=0.0, max=100.0)]
-    params += [Variable(f"terrain.mu_rr[{i}]", "1", f"rolling-resistance coefficient of segment {i}", min=0.0,
-                        max=10.0) for i in range(n_segments)]
-    params += [Variable(f"terrain.slope[{k}]", "1", f"constant terrain gradient dh/d{axis} of the vehicle file",
-                        min=-SLOPE_MAX, max=SLOPE_MAX) for k, axis in enumerate("xy")]
-    params += [Variable(f"initial.{axis}", "m", f"initial {axis} of the tractor axle midpoint",
-                        min=-POSITION_MAX_M, max=POSITION_MAX_M) for axis in "xy"]
-    params += [Variable(f"initial.psi[{i}]", "rad", f"initial heading of segment {i}", min=-ANGLE_MAX_RAD,
-                        max=ANGLE_MAX_RAD) for i in range(n_segments)]
-    params += [Variable(f"initial.omega_{side}0", "rad/s", f"initial {name} tractor wheel spin rate",
-                        min=-OMEGA_MAX_RAD_S, max=OMEGA_MAX_RAD_S) for side, name in (("r", "right"), ("l", "left"))]
-    params += [Variable("model.jackknife_limit", "rad", "the run stops when any |beta_i| exceeds it", min=0.0,
-                        max=3.15),
-               Variable("model.v_eps_roll", "m/s", "width of the smooth sign of rolling resistance", min=0.0,
-                        max=100.0),
-               Variable("model.omega_eps_brake", "rad/s", "width of the smooth sign of the brakes", min=0.0,
-                        max=100.0),
-               Variable("model.v_eps_drag", "m/s", "epsilon of eq. 4.62 in the drag speed", min=0.0, max=100.0)]
+        params += [keys.SEGMENT[key].variable(f"segment[{i}].{key}", f"{what}: {keys.SEGMENT[key].description}")
+                   for key in keys.SEGMENT_PARAMETERS]
+    params += [k.variable(f"environment.{key}") for key, k in keys.ENVIRONMENT.items()]
+    mu_rr, slope = keys.TERRAIN["mu_rr"], keys.TERRAIN["slope"]
+    params += [mu_rr.variable(f"terrain.mu_rr[{i}]", f"{mu_rr.description} of segment {i}") for i in range(n_segments)]
+    params += [slope.variable(f"terrain.slope[{k}]", f"{slope.description} dh/d{axis} of the vehicle file")
+               for k, axis in enumerate("xy")]
+    params += [keys.INITIAL[axis].variable(f"initial.{axis}") for axis in "xy"]
+    psi = keys.INITIAL["psi"]
+    params += [psi.variable(f"initial.psi[{i}]", f"{psi.description} of segment {i}") for i in range(n_segments)]
+    params += [keys.INITIAL[name].variable(f"initial.{name}") for name in ("omega_r0", "omega_l0")]
+    params += [k.variable(f"model.{key}") for key, k in keys.MODEL.items()]
     if slip:
-        params += [Variable(f"terrain.lugre.{key}", unit, f"LuGre {text} outside every terrain area", min=0.0,
-                            max=upper) for key, unit, text, upper in _LUGRE_PARAMETERS]
+        params += [k.variable(f"terrain.lugre.{key}", f"LuGre {k.description} outside every terrain area")
+                   for key, k in keys.LUGRE.items()]
     params += [Variable("integrator.rtol", "1", "relative tolerance of the integration (DOP853; LSODA for "
                         "the LuGre model; the master's tolerance is used when it is tighter)", min=0.0, max=1.0),
                Variable("integrator.atol", "1", "absolute tolerance of the integration", min=0.0, max=1e3)]

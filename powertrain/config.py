@@ -32,7 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gnt_fmu.validation import ConfigError, fmt, number, number_list, read_toml, table, unknown_keys
+from gnt_kit.config_files import ConfigError, fmt, number, number_list, read_toml, table, unknown_keys
+from gnt_kit.variables import Key
 
 MODES = ("physical", "map", "lumped")
 
@@ -128,24 +129,6 @@ class Powertrain:
     efficiency_map: EfficiencyMap | None = None
     lumped: Lumped | None = None
     name: str = ""
-
-
-@dataclass(frozen=True)
-class Key:
-    """One scalar key of the powertrain file: SI unit (FMI spelling), rule, upper bound, description.
-
-    The one declaration of the key: validation, the FMU parameters (unit, min,
-    max, description) and the docs read it. ``rule``: '> 0', '>= 0', 'fraction'
-    (0 < x <= 1) or 'unit' (0 <= x <= 1); ``max``: the physical bound above
-    which a value is an input error.
-    """
-
-    unit: str
-    rule: str
-    max: float
-    description: str
-
-    min: float = 0.0           # every powertrain constant is >= 0 (the rule may say > 0)
 
 
 _FRACTION = ("1", "fraction", 1.0)

@@ -140,6 +140,7 @@ class PowertrainModel:
     ``step(h, omega, tau_cmd)`` advances by ``h`` [s]; ``outputs()`` returns the
     FMU's outputs. Messages about limits that start acting are collected in
     ``messages`` (once per episode: again only after the limit let go).
+    ``get_state()`` / ``set_state(state)`` save and restore it (FMU states).
     """
 
     def __init__(self, pt, rtol: float = 1e-8, atol: float = 1e-9):
@@ -177,6 +178,31 @@ class PowertrainModel:
         for cause, name in control.REGEN_LIMITS.items():
             self.e_lost[name] += self.plan.lost[cause] * h
         self.t += h
+
+    def get_state(self) -> dict:
+        """A snapshot to continue identically from: plain, JSON-ready values that share nothing with the model.
+
+        It holds the time ``t`` [s], the state vector ``x`` (``STATE_NAMES`` then ``ENERGY_NAMES``), the
+        wheel speeds ``omega`` of the last step [rad/s], the energy each regeneration limit took
+        ``e_lost`` [J], the stored energy at the start ``stored0`` [J], the limits acting in the last
+        step ``active`` (so that a limit is still reported once per episode) and, under ``plan``, what
+        :meth:`outputs` reads of the last step's allocation: ``i_ref``, ``braking``, ``tau_brake``,
+        ``cause`` and ``tau_wheel`` (zeros where the drive keeps none). Not held: ``messages`` (a log,
+        only appended to) and the plan's per-limit power ``lost_wheel`` (:meth:`step` plans anew
+        before it reads it).
+        """
+        plan = self.plan
+        return {"t": self.t, "x": self.x.tolist(), "omega": list(self.omega), "e_lost": dict(self.e_lost),
+                "stored0": self.stored0, "active": sorted(self._active),
+                "plan": {"i_ref": list(plan.i_ref), "braking": list(plan.braking), "tau_brake": list(plan.tau_brake),
+                         "cause": list(plan.cause), "tau_wheel": list(getattr(plan, "tau_wheel", [0.0, 0.0]))}}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a :meth:`get_state` snapshot (taken from a model with the same parameters)."""
+        self.t, self.x, self.omega = state["t"], np.array(state["x"]), tuple(state["omega"])
+        self.e_lost, self.stored0, self._active = dict(state["e_lost"]), state["stored0"], set(state["active"])
+        for key, value in state["plan"].items():
+            setattr(self.plan, key, list(value))
 
     def _current_jacobian(self, t, x, omega, plan) -> np.ndarray:
         """d rhs / d x with only the armature-current columns (the stiff ones) by finite differences.

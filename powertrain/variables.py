@@ -6,9 +6,11 @@ declaration (:data:`powertrain.config.KEYS`).
 """
 from __future__ import annotations
 
-from gnt_fmu.variables import Variable
+from gnt_kit.variables import Variable
 
-from .config import KEYS, OCV_KEY, TOP_KEYS, Key
+from gnt_kit.variables import Key
+
+from .config import KEYS, OCV_KEY, TOP_KEYS
 from .control import REGEN_LIMITS
 
 # Physical bounds of the inputs: a ground vehicle's wheel never spins at 1000 rad/s (165 m/s on a
@@ -91,5 +93,4 @@ def parameter_variables(raw: dict) -> list[Variable]:
 
 
 def _declared(path: str, key: Key, suffix: str = "") -> Variable:
-    return Variable(path, key.unit, f"{path.split('.')[0] if '.' in path else 'powertrain'}: {key.description}{suffix}",
-                    min=key.min, max=key.max)
+    return key.variable(path, f"{path.split('.')[0] if '.' in path else 'powertrain'}: {key.description}{suffix}")

@@ -59,7 +59,7 @@ def fmus(tmp_path_factory):
     """GNTVehicle.fmu of G1T and G2T, built with the contract command."""
     from fmu_helpers import build_with_cli
 
-    return build_with_cli(tmp_path_factory, "gnt_fmu.fmu_cli", ("G1T", "G2T"), "GNTVehicle.fmu")
+    return build_with_cli(tmp_path_factory, "gnt_cli.gnt_fmu", ("G1T", "G2T"), "GNTVehicle.fmu")
 
 
 @pytest.fixture(scope="session")
@@ -67,14 +67,14 @@ def pt_fmus(tmp_path_factory):
     """Powertrain.fmu of husky_24V and lumped_chain, built with the contract command."""
     from fmu_helpers import build_with_cli
 
-    return build_with_cli(tmp_path_factory, "powertrain.cli", ("husky_24V", "lumped_chain"), "Powertrain.fmu")
+    return build_with_cli(tmp_path_factory, "gnt_cli.powertrain_fmu", ("husky_24V", "lumped_chain"), "Powertrain.fmu")
 
 
 @pytest.fixture(scope="session")
 def driver_fmu(tmp_path_factory):
     """Driver.fmu of the default scenario's driver."""
     from cosim.scenario import load_scenario
-    from gnt_fmu_build.driver_fmu import build_driver
+    from fmu_packaging.recipes import build_driver
 
     return build_driver(load_scenario().driver, tmp_path_factory.mktemp("driver"))
 
@@ -84,7 +84,7 @@ def lugre_fmu(tmp_path_factory):
     """GNTVehicle.fmu of a G2T with LuGre slip on pavement (mu_rr 0.01), and its vehicle file."""
     from gnt_fmu import load_vehicle
     from gnt_fmu.config import vehicle_to_dict, vehicle_toml
-    from gnt_fmu_build.gnt_vehicle import build_gnt_vehicle
+    from fmu_packaging.recipes import build_gnt_vehicle
 
     raw = vehicle_to_dict(load_vehicle("G2T"))
     raw["model"]["friction_model"] = "lugre"

@@ -13,7 +13,7 @@ from gnt_fmu.results import read_csv
 
 
 def gnt_sim(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "gnt_fmu.cli", *map(str, args)], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "gnt_cli.gnt_sim", *map(str, args)], capture_output=True,
                           text=True, cwd=cwd, timeout=300)
 
 

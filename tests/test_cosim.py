@@ -115,7 +115,7 @@ output_interval_s = 0.1
 
 
 def gnt_cosim(*args):
-    return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "gnt_cli.gnt_cosim", *map(str, args)], capture_output=True, text=True,
                           timeout=900)
 
 
@@ -136,7 +136,7 @@ def test_summary_contract_and_closure(short_run):
     assert {"loss_motor_J", "loss_chopper_J", "loss_gear_J", "loss_battery_J", "loss_aux_J", "loss_drag_J",
             "loss_rolling_J", "loss_brake_J"} <= set(losses)
     # measured 6.94e-5 (this short run, 7498880); without the master's mid-step extrapolation of the wheel
-    # speeds (cosim/master.py, EXTRAPOLATED emptied) it is -1.06e-3: the bound catches that by 2x
+    # speeds (cosim/coupling.py, EXTRAPOLATED emptied) it is -1.06e-3: the bound catches that by 2x
     assert abs(summary["energy_closure_rel_error"]) < 5e-4
     assert summary["distance_m"] == pytest.approx(7.0, abs=0.15)        # the cycle: 1.5 + 5 + 0.5 m
     assert summary["Wh_per_km"] == pytest.approx(summary["E_batt_J"] / 3.6 / summary["distance_m"], rel=1e-12)
@@ -307,7 +307,7 @@ def test_fmu_state_rollback_is_bit_exact(short_run, name):
     """What iterative coupling relies on, for each of the three FMUs: fmi2GetFMUstate, steps with
     other inputs, fmi2SetFMUstate, the nominal steps again: the same outputs bit for bit as the
     nominal steps taken first; also after serializing the state into a fresh instance."""
-    from cosim.master import Component
+    from cosim.components import Component
 
     nominal, perturbed = ROLLBACK_INPUTS[name]
     h = 0.01
@@ -364,7 +364,7 @@ def test_build_after_running_fmus_in_this_process(short_run, tmp_path):
 
     from cosim import master
     from cosim.scenario import load_scenario
-    from gnt_fmu_build.driver_fmu import build_driver
+    from fmu_packaging.recipes import build_driver
 
     scenario = replace(load_scenario(short_run.parent / "scenario.toml"), t_end=0.1)
     fmus = {"gnt": short_run / "fmus/gnt/GNTVehicle.fmu", "powertrain": short_run / "fmus/powertrain/Powertrain.fmu",

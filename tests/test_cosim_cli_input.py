@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from cosim import cli
-from gnt_fmu.files import MANIFEST, OutputFolder, ResultFileError, dumps_json
+from gnt_cli import gnt_cosim as cli
+from gnt_kit.result_files import MANIFEST, OutputFolder, ResultFileError, dumps_json
 from test_cosim import scenario
 
 

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.run import run_scenario
+from gnt_cli.gnt_cosim import run_scenario
 from cosim.scenario import load_scenario
-from cosim.variants import write_variant
+from gnt_studies.variants import write_variant
 from gnt_fmu.results import read_csv
 from test_cosim import check_energy_accounts
 

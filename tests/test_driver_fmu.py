@@ -75,7 +75,7 @@ def closed_loop(fmu: LoggedFMU, k0: int, n: int, vehicle: ToyVehicle, python=Non
 
 @pytest.fixture
 def driver_spec():
-    from cosim.driver_config import load_driver
+    from gnt_driver.config import load_driver
     from cosim.scenario import load_scenario
 
     return load_driver(load_scenario().driver)
@@ -89,7 +89,7 @@ def driver_spec():
 def test_outputs_equal_the_python_driver(driver_fmu, driver_spec, parameters, fields):
     """The whole 200 s cycle (and 1 s past its end) at 50 ms: every output equal to the Python model
     to 1e-12 (relative above 1); with controller gains set as FMU parameters as well."""
-    from cosim.driver import Driver
+    from gnt_driver.model import Driver
 
     python = Driver(dataclasses.replace(driver_spec, **fields))
     fmu = LoggedFMU(driver_fmu, "driver")

@@ -158,8 +158,8 @@ def test_feedthrough_outputs_follow_a_valid_input_at_once(fmus, driver_fmu):
     out = fmu.get(["P_r0", "omega_r0"])
     assert out["P_r0"] == 3.0 * out["omega_r0"]
     fmu.close()
-    from cosim.driver import Driver
-    from cosim.driver_config import load_driver
+    from gnt_driver.model import Driver
+    from gnt_driver.config import load_driver
     from cosim.scenario import load_scenario
 
     driver = LoggedFMU(driver_fmu)

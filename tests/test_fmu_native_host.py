@@ -25,7 +25,7 @@ def fmi_sim():
 @pytest.fixture(scope="module")
 def g2t_fmu(tmp_path_factory):
     out = tmp_path_factory.mktemp("native")
-    proc = subprocess.run([sys.executable, "-m", "gnt_fmu.fmu_cli", "build", "G2T", "-o", str(out)],
+    proc = subprocess.run([sys.executable, "-m", "gnt_cli.gnt_fmu", "build", "G2T", "-o", str(out)],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     return out / "GNTVehicle.fmu"

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gnt_fmu import cli as gnt_sim_cli
+from gnt_cli import gnt_sim as gnt_sim_cli
 from gnt_fmu.expressions import FUNCTIONS, compile_expression
 from gnt_fmu.inputs import SignalError, parse_signal
 
@@ -90,7 +90,7 @@ def test_hostile_expression_is_rejected_by_gnt_sim_without_side_effects(text, pa
 
 
 def test_issue_exploit_as_a_user_runs_it(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "gnt_fmu.cli", "G1T", "--tau-r", ISSUE_EXPLOIT, "--tau-l", "0",
+    proc = subprocess.run([sys.executable, "-m", "gnt_cli.gnt_sim", "G1T", "--tau-r", ISSUE_EXPLOIT, "--tau-l", "0",
                            "--t-end", "1", "--dt-out", "0.5", "-o", "out.csv"], cwd=tmp_path, capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 2 and "is not allowed" in proc.stderr

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from gnt_fmu.validation import ConfigError, read_toml
+from gnt_kit.config_files import ConfigError, read_toml
 from powertrain import PowertrainModel, load_powertrain, powertrain_from_dict
 from powertrain import control
 from powertrain.components import regeneration_floor_speed

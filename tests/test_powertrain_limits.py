@@ -298,7 +298,7 @@ def test_voltage_floor_tighter_than_discharge_limit_is_the_code():
 
 
 def test_map_mode_voltage_floor_code_15():
-    from gnt_fmu.validation import read_toml
+    from gnt_kit.config_files import read_toml
     from powertrain.config import PRESET_DIR
 
     raw = read_toml(PRESET_DIR / "husky_24V_map.toml", "powertrain")

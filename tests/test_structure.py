@@ -10,7 +10,7 @@ from gnt_fmu.dynamics import full_mass_matrix
 from gnt_fmu.forces import static_axle_loads
 from gnt_fmu.kinematics import constraint_matrix, null_space
 from gnt_fmu.model import GNTModel
-from gnt_fmu.symbolic import SymbolicGNT
+from gnt_crosscheck.symbolic import SymbolicGNT
 
 from conftest import make_vehicle
 

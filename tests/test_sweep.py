@@ -14,8 +14,8 @@ from pathlib import Path
 import distributed          # a test dependency (pyproject's test extra): missing, the tests must fail
 import pytest
 
-from cosim.study import load_study
-from cosim.sweep import run_study
+from gnt_studies.study import load_study
+from gnt_cli.gnt_cosim import run_study
 
 BASE = Path(__file__).resolve().parents[1] / "examples" / "studies" / "short_mission.toml"
 
@@ -194,7 +194,7 @@ def test_an_invalid_point_is_reported_and_skipped(tmp_path):
 
 
 def test_study_validation_names_key_value_and_rule(tmp_path):
-    from gnt_fmu.validation import ConfigError
+    from gnt_kit.config_files import ConfigError
 
     path = tmp_path / "bad.toml"
     path.write_text('[study]\nbase = "missing.toml"\ndesign = "random"\n[[factor]]\nkey = "x.y"\nvalues = []\n')
@@ -236,7 +236,8 @@ def test_an_edited_base_scenario_runs_its_points_again(tmp_path):
 
 
 def test_a_dead_local_worker_process_is_replaced_and_its_point_rerun(tmp_path):
-    from cosim.sweep import PointJob, _local_results
+    from gnt_studies.executors import local_results as _local_results
+    from gnt_studies.runner import PointJob
     from sweep_crash_helper import crash_once
 
     jobs = [PointJob(id=name, changes={"n": k}, scenario="", out_dir=str(tmp_path / name))
@@ -252,7 +253,7 @@ def test_a_failed_point_is_retried_on_a_rerun_and_finished_ones_are_not(tmp_path
     is stored as failed; the rerun runs that point again, and only that one, and it ends ok."""
     import dataclasses
 
-    from cosim import sweep
+    from gnt_studies import sweep
 
     study = tmp_path / "study.toml"
     study.write_text(f'[study]\nbase = "{BASE}"\ndesign = "list"\n[fixed]\n"simulation.t_end_s" = 2.0\n'

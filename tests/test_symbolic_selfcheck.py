@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 
 sys.path.insert(0, os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir)))
 
-from gnt_fmu.symbolic import SymbolicGNT  # noqa: E402
+from gnt_crosscheck.symbolic import SymbolicGNT  # noqa: E402
 
 # Table 6.1 parameters (identical for every segment)
 TABLE_6_1 = dict(a=0.05, b=0.24, L=0.25, Lh=0.20, m=16.0, I=0.537, r=0.095,

@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 
 from gnt_fmu.integration import Tolerances
 from gnt_fmu.simulation import simulate
-from gnt_fmu.symbolic import SymbolicGNT
+from gnt_crosscheck.symbolic import SymbolicGNT
 
 from conftest import make_vehicle
 

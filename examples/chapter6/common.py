@@ -12,9 +12,9 @@ import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 
-from cosim.run import run_scenario  # noqa: E402
+from gnt_cli.gnt_cosim import run_scenario  # noqa: E402
 from cosim.scenario import load_scenario  # noqa: E402
-from cosim.variants import write_variant  # noqa: E402
+from gnt_studies.variants import write_variant  # noqa: E402
 from gnt_fmu.results import read_csv  # noqa: E402
 
 

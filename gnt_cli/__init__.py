@@ -1,0 +1,1 @@
+"""The four commands: gnt-sim, gnt-fmu, powertrain-fmu, gnt-cosim."""

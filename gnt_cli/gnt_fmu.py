@@ -1,0 +1,23 @@
+"""``gnt-fmu``: build the GNT mechanics FMU.
+
+Usage (this form is a contract)::
+
+    gnt-fmu build VEHICLE.toml -o DIR      # writes DIR/GNTVehicle.fmu
+
+VEHICLE may also be a preset name (G1T, G2T, G3T, unicycle, husky_G2T).
+Exit status: 0 built, 2 invalid vehicle file, 3 a build step failed.
+"""
+from __future__ import annotations
+
+import sys
+
+
+def main(argv: list[str] | None = None) -> int:
+    from fmu_packaging.recipe import build_command
+    from fmu_packaging.recipes import build_gnt_vehicle
+
+    return build_command("gnt-fmu", "vehicle", build_gnt_vehicle, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Every figure, drawn from result files or arrays; imported only by the CLI and examples."""

@@ -1,0 +1,74 @@
+"""Where the points run: local worker processes (a dead worker's points are run again) or a Dask cluster.
+
+Both yield one row per point as it finishes, in finishing order; a point
+that cannot be run is a row with status 'failed' and its error, never an
+exception. ``function`` runs one job (default :func:`gnt_studies.runner.run_point`).
+"""
+from __future__ import annotations
+
+from .runner import PointJob, run_point
+
+
+def failed_row(job: PointJob, error: str) -> dict:
+    return {"id": job.id, "changes": job.changes, "status": "failed", "kpis": {}, "error": error,
+            "wall_time_s": 0.0}
+
+
+def local_results(jobs, workers: int, attempts: int = 3, function=None):
+    """Rows as points finish. A worker process that dies (a crash in native code, an OOM kill)
+    breaks the pool: the points it took down are run again in a new pool, up to ``attempts`` times.
+    ``workers`` <= 1 runs every job in this process."""
+    function = function or run_point
+    if workers <= 1:
+        for job in jobs:
+            yield function(job)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    tries = {job.id: 0 for job in jobs}
+    pending = list(jobs)
+    while pending:
+        retry = []
+        # spawned, not forked: pythonfmu keeps one interpreter per process
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {pool.submit(function, job): job for job in pending}
+            try:
+                for future in as_completed(futures):
+                    job = futures[future]
+                    try:
+                        yield future.result()
+                    except BrokenProcessPool:
+                        tries[job.id] += 1
+                        if tries[job.id] < attempts:
+                            retry.append(job)
+                        else:
+                            yield failed_row(job, f"worker process died {attempts} times running this point")
+            finally:
+                for future in futures:
+                    future.cancel()
+        pending = retry
+
+
+def dask_results(jobs, scheduler, function=None):
+    """Rows as points finish on a Dask cluster; ``scheduler``: its address or a ``distributed.Client``
+    (left open). Each point is retried twice on other workers (a killed worker)."""
+    import uuid
+
+    from distributed import Client, as_completed
+
+    function = function or run_point
+    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    run_tag = uuid.uuid4().hex[:8]          # keys unique per run: a shared client may hold older ones
+    try:
+        futures = {client.submit(function, job, key=f"point-{job.id}-{run_tag}", pure=False, retries=2): job
+                   for job in jobs}
+        for future in as_completed(list(futures)):
+            try:
+                yield future.result()
+            except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker after the retries
+                yield failed_row(futures[future], f"{type(exc).__name__}: {exc}")
+    finally:
+        if not isinstance(scheduler, Client):
+            client.close()

@@ -1,0 +1,163 @@
+"""The points of a study: a variant and its FMUs per point (FMUs built once per structure), and one point's run.
+
+A *structure* is one of a scenario's files with every FMU parameter taken
+out: points that differ only in parameters share FMUs and set their values
+at initialization. :func:`run_point` co-simulates one :class:`PointJob` (plain
+data, so it travels to worker processes and Dask workers) into a row of KPIs.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from gnt_kit.config_files import ConfigError, get_key_path, read_toml, set_key_path
+
+from .study import Study, base_signature, point_id
+
+KINDS = ("vehicle", "powertrain", "driver")
+FMU_NAME = {"vehicle": "gnt", "powertrain": "powertrain", "driver": "driver"}
+
+
+@dataclass
+class PointJob:
+    """Everything a worker needs to run one point (plain data: it travels to other processes)."""
+
+    id: str
+    changes: dict
+    scenario: str                            # the variant's scenario file
+    out_dir: str
+    fmus: dict = field(default_factory=dict)        # FMU name -> path
+    parameters: dict = field(default_factory=dict)  # FMU name -> {parameter: value}
+    speed_tolerance: float = 0.15
+    soc_min: float | None = None
+
+
+# ------------------------------------------------------------------ structures
+def _canonical(kind: str, scenario) -> tuple[dict, list[str]]:
+    """(raw description, FMU parameter names) of one of the scenario's files."""
+    if kind == "vehicle":
+        from gnt_fmu.config import load_vehicle, vehicle_to_dict
+        from gnt_fmu.variables import parameter_variables
+
+        vehicle = load_vehicle(scenario.vehicle)
+        raw = vehicle_to_dict(vehicle)
+        names = [v.name for v in parameter_variables(len(vehicle.segments),
+                                                     vehicle.options.friction_model == "lugre")]
+    elif kind == "powertrain":
+        from powertrain.config import load_powertrain
+        from powertrain.variables import parameter_variables
+
+        raw = read_toml(Path(load_powertrain(scenario.powertrain).name), "powertrain")
+        names = [v.name for v in parameter_variables(raw)]
+    else:
+        from gnt_driver.variables import parameter_variables
+
+        raw = read_toml(Path(scenario.driver), "driver")
+        names = [v.name for v in parameter_variables()]
+    return raw, [n for n in names if not n.startswith("integrator.")]
+
+
+def split_structure(kind: str, scenario) -> tuple[str, dict]:
+    """(structure hash, parameter values) of one file: the hash ignores every FMU parameter."""
+    raw, names = _canonical(kind, scenario)
+    skeleton, values = copy.deepcopy(raw), {}
+    for name in names:
+        try:
+            value = get_key_path(raw, name)
+        except (KeyError, IndexError, TypeError, ValueError):
+            continue                         # a default the file does not set
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            values[name] = float(value)
+            set_key_path(skeleton, name, None)
+    digest = hashlib.sha256(json.dumps(skeleton, sort_keys=True, default=str).encode()).hexdigest()[:12]
+    return digest, values
+
+
+# ------------------------------------------------------------------ preparing
+def prepare(study: Study, out_dir: Path, log=print, skip=frozenset()) -> tuple[list[PointJob], list[dict], list]:
+    """Variant files, validation and FMU builds for the points not in ``skip``.
+
+    Returns (jobs to run, rows of points that cannot run, the ids of every
+    point of the design).
+    """
+    from cosim import master
+    from cosim.scenario import load_scenario
+    from fmu_packaging.recipe import BuildError
+
+    from .variants import write_variant
+
+    jobs, invalid, built, ids = [], [], {}, []
+    signature = base_signature(study.base)
+    for changes in study.design_points():
+        pid = point_id(changes, signature)
+        ids.append(pid)
+        if pid in skip:
+            continue
+        point_dir = out_dir / "points" / pid
+        try:
+            scenario = load_scenario(write_variant(study.base, changes, point_dir))
+            split = {kind: split_structure(kind, scenario) for kind in KINDS}
+        except ConfigError as exc:
+            invalid.append({"id": pid, "changes": changes, "status": "invalid", "error": str(exc)})
+            continue
+        fmus = {}
+        try:
+            for kind, (digest, _) in split.items():
+                key = (kind, digest)
+                if key not in built:
+                    log(f"building {FMU_NAME[kind]} FMU for structure {digest}")
+                    built[key] = str(master.build_fmu(FMU_NAME[kind], scenario, out_dir / "fmus" / kind / digest))
+                fmus[FMU_NAME[kind]] = built[key]
+        except (BuildError, ConfigError, RuntimeError) as exc:
+            invalid.append({"id": pid, "changes": changes, "status": "failed", "error": f"FMU build: {exc}"})
+            continue
+        jobs.append(PointJob(id=pid, changes=changes, scenario=str(point_dir / "scenario.toml"),
+                             out_dir=str(point_dir), fmus=fmus,
+                             parameters={FMU_NAME[k]: values for k, (_, values) in split.items()},
+                             speed_tolerance=study.speed_rms_error, soc_min=study.soc_min))
+    return jobs, invalid, ids
+
+
+# ------------------------------------------------------------------ one point
+def run_point(job: PointJob) -> dict:
+    """Co-simulate one point; never raises: a failure is a row with status 'failed' and its error."""
+    start = time.perf_counter()
+    row = {"id": job.id, "changes": job.changes, "status": "failed", "error": "", "kpis": {}}
+    try:
+        import os
+
+        from cosim import master
+        from cosim.scenario import load_scenario
+        from cosim.summary import summarize
+        from gnt_fmu.config import load_vehicle
+        from gnt_fmu.results import read_csv
+        from gnt_kit.result_files import dumps_json
+        from powertrain.config import load_powertrain
+
+        from .kpis import compute_kpis
+
+        scenario = load_scenario(job.scenario)
+        csv_path = Path(job.out_dir) / "results.csv"
+        # written under a name of this process, renamed when complete: a run on a worker that dies
+        # (and is rerun elsewhere) never leaves a partial results.csv
+        partial = csv_path.with_name(f"results.{os.getpid()}.partial.csv")
+        result = master.run(scenario, {k: Path(v) for k, v in job.fmus.items()}, partial, progress=False,
+                            parameters=job.parameters)
+        partial.replace(csv_path)
+        if not result.completed:
+            row["error"] = result.message
+        else:
+            summary = summarize(result.final, result.initial)
+            kpis = compute_kpis(read_csv(csv_path), summary, load_vehicle(scenario.vehicle),
+                                load_powertrain(scenario.powertrain), job.speed_tolerance, job.soc_min)
+            dumps_json(kpis, "KPIs")            # a non-finite KPI fails the point, naming the KPI
+            row["kpis"], row["status"] = kpis, "ok"
+    except Exception as exc:  # noqa: BLE001 - recorded, the study goes on
+        row["error"] = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}"
+    row["wall_time_s"] = time.perf_counter() - start
+    return row
