@@ -1,13 +1,18 @@
-"""Post-processing of the modelDescription.xml that pythonfmu writes.
+"""The one writer of every FMU's modelDescription.xml (both backends, Co-Simulation and Model Exchange).
 
-pythonfmu 0.7 cannot write units, min/max, UnitDefinitions, InitialUnknowns,
-output dependencies or a discrete Integer; this module adds them from the
-variable table (:mod:`gnt_fmu.variables`) so that ``fmpy.validation`` finds no
-problem and importers see units and direct-feedthrough information.
+The variables of an FMU (name, value reference, type, causality, variability,
+initial, start) are its slave's, as registered by the slave class; units,
+bounds, descriptions and output dependencies come from the variable table
+(:mod:`gnt_kit.variables` declarations). :func:`describe` writes the whole
+description from those two, so the pythonfmu build and a native build of the
+same file give the same variables; a native FMU adds the ``<ModelExchange>``
+element with its continuous states and their derivatives. ``fmpy.validation``
+finds no problem in either.
 """
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass, replace
 
 # base-unit exponents of every unit the variable table uses
 BASE_UNITS = {
@@ -54,60 +59,141 @@ def _fmt(value: float) -> str:
     return repr(float(value))
 
 
-def rewrite(xml_text: bytes, variables: dict, generation_tool: str, description: str) -> bytes:
-    """Return the completed model description.
+@dataclass(frozen=True)
+class Scalar:
+    """One ScalarVariable as the slave registers it (``start``: the attribute's text, None for none;
+    ``derivative``: for a state derivative, the 1-based index of its state)."""
 
-    ``variables``: name -> :class:`gnt_fmu.variables.Variable` for every Real
-    (inputs, outputs, parameters and the local ``time``).
+    name: str
+    vr: int
+    type: str                     # "Real", "Integer" or "Boolean"
+    causality: str
+    variability: str
+    initial: str | None = None
+    start: str | None = None
+    description: str = ""
+    derivative: int | None = None
+
+
+@dataclass(frozen=True)
+class ModelExchange:
+    """What a native FMU's ``<ModelExchange>`` declares: its continuous states (in state-vector order,
+    as Scalars of causality local), their derivatives, the number of event indicators."""
+
+    states: tuple
+    derivatives: tuple
+    event_indicators: int = 0
+    directional_derivatives: bool = False
+
+
+def scalars_from_xml(xml_text: bytes) -> list[Scalar]:
+    """The ScalarVariables of a model description (pythonfmu's, before :func:`describe` completes it)."""
+    out = []
+    for sv in ET.fromstring(xml_text).find("ModelVariables").findall("ScalarVariable"):
+        typed = next(iter(sv))
+        variability = sv.get("variability")
+        if typed.tag in ("Integer", "Boolean") and variability == "continuous":
+            variability = "discrete"              # pythonfmu writes 'continuous', illegal for them
+        out.append(Scalar(sv.get("name"), int(sv.get("valueReference")), typed.tag, sv.get("causality"),
+                          variability, sv.get("initial"), typed.get("start"), sv.get("description") or ""))
+    return out
+
+
+def describe(scalars, variables: dict, *, model_identifier: str, guid: str, description: str,
+             generation_tool: str, generated: str, default_experiment: dict, needs_execution_tool: bool,
+             model_exchange: ModelExchange | None = None) -> bytes:
+    """The whole modelDescription.xml.
+
+    ``scalars``: the FMU's variables in value-reference order (:class:`Scalar`);
+    ``variables``: name -> :class:`gnt_kit.variables.Variable` for every Real
+    (units, bounds, dependencies) and the descriptions of the others;
+    ``default_experiment``: startTime, stopTime, stepSize, tolerance.
     """
-    root = ET.fromstring(xml_text)
-    root.set("generationTool", generation_tool)
-    # names such as segment[0].m follow the vehicle file's key paths (0-based): declare them flat, so
-    # importers do not read them as 1-based arrays or buses
-    root.set("variableNamingConvention", "flat")
-    root.set("description", description)
-    cosim = root.find("CoSimulation")
-    cosim.set("canHandleVariableCommunicationStepSize", "true")
-    cosim.set("canGetAndSetFMUstate", "true")
-    cosim.set("canSerializeFMUstate", "true")
-    cosim.set("providesDirectionalDerivative", "false")
-    cosim.set("canInterpolateInputs", "false")
-    cosim.set("maxOutputDerivativeOrder", "0")
-
-    scalars = root.find("ModelVariables").findall("ScalarVariable")
-    index_of = {sv.get("name"): k + 1 for k, sv in enumerate(scalars)}
-    used_units = set()
-    for sv in scalars:
-        if sv.find("Integer") is not None or sv.find("Boolean") is not None:
-            if sv.get("variability") == "continuous":
-                sv.set("variability", "discrete")   # pythonfmu writes 'continuous', illegal for them
-            if not sv.get("description") and sv.get("name") in variables:
-                sv.set("description", variables[sv.get("name")].description)
-            continue
-        real = sv.find("Real")
-        var = variables[sv.get("name")]
-        if not sv.get("description") and var.description:
-            sv.set("description", var.description)
-        real.set("unit", var.unit)
-        used_units.add(var.unit)
-        if var.min is not None:
-            real.set("min", _fmt(var.min))
-        if var.max is not None:
-            real.set("max", _fmt(var.max))
-    position = list(root).index(cosim) + 1
-    root.insert(position, _unit_definitions(used_units))
-
-    structure = root.find("ModelStructure")
-    for child in list(structure):
-        structure.remove(child)
-    outputs = ET.SubElement(structure, "Outputs")
-    initial = ET.SubElement(structure, "InitialUnknowns")
-    for sv in scalars:
-        if sv.get("causality") != "output":
-            continue
-        var = variables[sv.get("name")]
-        deps = " ".join(str(index_of[name]) for name in var.depends_on)
-        ET.SubElement(outputs, "Unknown", index=str(index_of[sv.get("name")]), dependencies=deps)
-        ET.SubElement(initial, "Unknown", index=str(index_of[sv.get("name")]))
+    scalars = [_completed(sc, variables) for sc in scalars]
+    states = list(model_exchange.states) if model_exchange else []
+    derivatives = list(model_exchange.derivatives) if model_exchange else []
+    everything = scalars + states + derivatives
+    index_of = {sc.name: k + 1 for k, sc in enumerate(everything)}
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "2.0", "modelName": model_identifier, "guid": guid, "description": description,
+        "author": "gnt-fmu", "generationTool": generation_tool, "generationDateAndTime": generated,
+        # names such as segment[0].m follow the vehicle file's key paths (0-based): declare them flat, so
+        # importers do not read them as 1-based arrays or buses
+        "variableNamingConvention": "flat",
+        "numberOfEventIndicators": str(model_exchange.event_indicators if model_exchange else 0)})
+    common = {"modelIdentifier": model_identifier, "needsExecutionTool": _bool(needs_execution_tool),
+              "canBeInstantiatedOnlyOncePerProcess": "false", "canNotUseMemoryManagementFunctions": "true",
+              "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
+              "providesDirectionalDerivative": _bool(bool(model_exchange and
+                                                          model_exchange.directional_derivatives))}
+    if model_exchange:
+        ET.SubElement(root, "ModelExchange", {**common, "completedIntegratorStepNotNeeded": "true"})
+    ET.SubElement(root, "CoSimulation", {**common, "canHandleVariableCommunicationStepSize": "true",
+                                         "canInterpolateInputs": "false", "maxOutputDerivativeOrder": "0"})
+    units = {variables[sc.name].unit for sc in everything if sc.type == "Real" and sc.name in variables}
+    root.append(_unit_definitions(units))
+    categories = ET.SubElement(root, "LogCategories")
+    for name, text in LOG_CATEGORIES:
+        ET.SubElement(categories, "Category", name=name, description=text)
+    ET.SubElement(root, "DefaultExperiment", {k: _number_text(v) for k, v in default_experiment.items()})
+    model_variables = ET.SubElement(root, "ModelVariables")
+    for sc in everything:
+        model_variables.append(_scalar_element(sc, variables.get(sc.name)))
+    structure = ET.SubElement(root, "ModelStructure")
+    outputs = [sc for sc in scalars if sc.causality == "output"]
+    node = ET.SubElement(structure, "Outputs")
+    for sc in outputs:
+        deps = " ".join(str(index_of[name]) for name in variables[sc.name].depends_on) \
+            if sc.name in variables else ""
+        ET.SubElement(node, "Unknown", index=str(index_of[sc.name]), dependencies=deps)
+    if derivatives:
+        node = ET.SubElement(structure, "Derivatives")
+        for sc in derivatives:
+            ET.SubElement(node, "Unknown", index=str(index_of[sc.name]))
+    node = ET.SubElement(structure, "InitialUnknowns")
+    for sc in outputs + derivatives:
+        ET.SubElement(node, "Unknown", index=str(index_of[sc.name]))
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+LOG_CATEGORIES = (("logStatusWarning", "Log messages with fmi2Warning status."),
+                  ("logStatusDiscard", "Log messages with fmi2Discard status."),
+                  ("logStatusError", "Log messages with fmi2Error status."),
+                  ("logStatusFatal", "Log messages with fmi2Fatal status."),
+                  ("logAll", "Log all messages."))
+
+
+def _bool(value: bool) -> str:
+    return "true" if value else "false"
+
+
+def _number_text(value) -> str:
+    return repr(float(value)) if isinstance(value, float) else str(value)
+
+
+def _completed(sc: Scalar, variables: dict) -> Scalar:
+    var = variables.get(sc.name)
+    return replace(sc, description=sc.description or (var.description if var else ""))
+
+
+def _scalar_element(sc: Scalar, var) -> ET.Element:
+    attributes = {"name": sc.name, "valueReference": str(sc.vr)}
+    if sc.description:
+        attributes["description"] = sc.description
+    attributes.update(causality=sc.causality, variability=sc.variability)
+    if sc.initial:
+        attributes["initial"] = sc.initial
+    element = ET.Element("ScalarVariable", attributes)
+    typed = {} if sc.start is None else {"start": sc.start}
+    if sc.type == "Real":
+        if sc.derivative is not None:
+            typed["derivative"] = str(sc.derivative)
+        if var is not None:
+            typed["unit"] = var.unit
+            if var.min is not None:
+                typed["min"] = _fmt(var.min)
+            if var.max is not None:
+                typed["max"] = _fmt(var.max)
+    ET.SubElement(element, sc.type, typed)
+    return element

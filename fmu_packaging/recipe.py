@@ -168,8 +168,6 @@ def build_fmu(model_identifier: str, script_name: str, write_script, project_fil
 
     from gnt_fmu import __version__
 
-    from . import model_description
-
     out_dir = Path(out_dir)
     with tempfile.TemporaryDirectory(prefix="gnt_fmu_build_") as tmp:
         staging = Path(tmp) / "stage"
@@ -199,8 +197,8 @@ def build_fmu(model_identifier: str, script_name: str, write_script, project_fil
                     continue                 # only the Linux shim is provided
                 data = src.read(item)
                 if name == "modelDescription.xml":
-                    data = model_description.rewrite(
-                        data, variables, f"gnt-fmu {__version__} (PythonFMU {pythonfmu_version})", description)
+                    data = python_model_description(data, variables, model_identifier, description,
+                                                    f"gnt-fmu {__version__} (PythonFMU {pythonfmu_version})")
                 elif name == f"binaries/linux64/{model_identifier}.so":
                     name = f"binaries/linux64/{model_identifier}_pythonfmu.so"
                 dst.writestr(name, data)
@@ -209,6 +207,24 @@ def build_fmu(model_identifier: str, script_name: str, write_script, project_fil
             dst.writestr("documentation/index.html", documentation.replace("{tag}", tag))
         target.with_suffix(".tmp").replace(target)
     return target
+
+
+def python_model_description(raw: bytes, variables: dict, model_identifier: str, description: str,
+                             generation_tool: str) -> bytes:
+    """The model description of a pythonfmu FMU, written by the one writer from the variables the slave
+    registered (pythonfmu's own file gives them, its GUID and its default experiment)."""
+    import xml.etree.ElementTree as ET
+
+    from . import model_description
+
+    root = ET.fromstring(raw)
+    experiment = root.find("DefaultExperiment")
+    return model_description.describe(
+        model_description.scalars_from_xml(raw), variables, model_identifier=model_identifier,
+        guid=root.get("guid"), description=description, generation_tool=generation_tool,
+        generated=root.get("generationDateAndTime"), needs_execution_tool=True,
+        default_experiment={k: experiment.get(k) for k in ("startTime", "stopTime", "stepSize", "tolerance")
+                            if experiment is not None and experiment.get(k) is not None})
 
 
 def host_requirements_html(model_identifier: str) -> str:

@@ -1,0 +1,83 @@
+/* Terrain: height field h(x, y) [m], its gradient, and terrain types (rolling resistance and LuGre over
+ * the plane). C mirror of gnt_fmu/terrain.py.
+ *
+ * h(x, y) = slope . (x, y) + spline(x, y): a constant gradient [1] plus, optionally, the bicubic spline of a
+ * gridded height map. The spline is the one gnt_fmu.terrain.HeightField builds, scipy's
+ * RectBivariateSpline(x, y, H.T, kx=3, ky=3) (FITPACK regrid, s = 0: interpolating, knots at the grid
+ * ends with multiplicity 4 and at the interior grid points x[2..nx-3]); its knots tx, ty and B-spline
+ * coefficients c (row-major, y fastest: c[ix (nty - 4) + iy]) are computed by scipy at build time and
+ * passed in. Evaluation follows FITPACK's bispeu/pardeu (fpbisp, fpbspl, the derivative coefficients of
+ * parder) operation by operation, so that values agree with scipy to round-off. As in FITPACK, a point
+ * outside the knot range is clamped onto it (the height is continued constantly and the gradient is the
+ * boundary's; keep routes inside the grid).
+ *
+ * Terrain areas blend in with a smooth box w = s(x) s(y), s(x) = (tanh((x - x_min)/l) - tanh((x - x_max)/l))/2
+ * (l the smoothing length [m]), later areas over earlier ones. */
+#ifndef GNT_TERRAIN_H
+#define GNT_TERRAIN_H
+
+#include "kinematics.h"
+
+#define GNT_LUGRE_N 6   /* mu_s [1], mu_c [1], v_s [m/s], sigma0 [1/m], sigma1 [s/m], sigma2 [s/m] */
+
+typedef struct {
+    double slope_x, slope_y;     /* constant gradient of the vehicle file [1] */
+    int has_map;                 /* 0: a plane */
+    int ntx, nty;                /* number of knots in x and y */
+    const double *tx, *ty;       /* knots [m] */
+    const double *c;             /* B-spline coefficients [m], (ntx - 4) x (nty - 4) */
+    const double *c_dx;          /* coefficients of dh/dx [1] (degree 2 in x), (ntx - 5) x (nty - 4) */
+    const double *c_dy;          /* coefficients of dh/dy [1] (degree 2 in y), (ntx - 4) x (nty - 5) */
+} gnt_height_field;
+
+/* Per segment: gradients [1] at the CoM, right and left wheel, and cos of the inclination at the wheels. */
+typedef struct {
+    double com[2], right[2], left[2];
+    double cos_right, cos_left;
+} gnt_segment_gradient;
+
+/* Derivative coefficients of a height map (FITPACK parder): c_dx needs (ntx-5)(nty-4) doubles and c_dy
+ * (ntx-4)(nty-5). Called once when a model is made. */
+void gnt_height_derivative_coefficients(int ntx, const double *tx, int nty, const double *ty, const double *c,
+                                        double *c_dx, double *c_dy);
+
+/* h [m] at (x, y); extra_* is a gradient added on top (the slope_x, slope_y inputs) [1]. */
+double gnt_height(const gnt_height_field *hf, double x, double y, double extra_x, double extra_y);
+
+/* (dh/dx, dh/dy) [1] at (x, y). */
+void gnt_height_gradient(const gnt_height_field *hf, double x, double y, double extra_x, double extra_y,
+                         double *hx, double *hy);
+
+/* cos of the terrain inclination, 1 / sqrt(1 + |grad h|^2). */
+double gnt_cos_slope(const double grad[2]);
+
+/* segment_gradients: out has n entries. */
+void gnt_segment_gradients(const gnt_height_field *hf, int n, const gnt_chain_points *pts, double extra_x,
+                           double extra_y, gnt_segment_gradient *out);
+
+/* Rolling resistance and LuGre friction over the plane (TerrainTypes). */
+typedef struct {
+    int n;                       /* segments */
+    int n_areas;
+    double inv_l;                /* 1 / smoothing [1/m] */
+    const double *base_mu;       /* mu_rr outside every area, per segment [1] */
+    const double *base_lugre;    /* GNT_LUGRE_N values outside every area */
+    const double *areas;         /* per area GNT_AREA_N values, see below */
+} gnt_terrain_types;
+
+/* One area's record: mu_rr, x_min, x_max, y_min, y_max [m], then the GNT_LUGRE_N LuGre values. */
+#define GNT_AREA_N (5 + GNT_LUGRE_N)
+
+/* mu_rr of segment `segment` at (x, y) [m]. */
+double gnt_terrain_coefficient(const gnt_terrain_types *tt, int segment, double x, double y);
+
+/* LuGre parameters at (x, y), blended like mu_rr; out has GNT_LUGRE_N entries. */
+void gnt_terrain_lugre(const gnt_terrain_types *tt, double x, double y, double *out);
+
+/* Per segment (mu at the right wheel, mu at the left wheel): mu has 2 n entries. */
+void gnt_wheel_coefficients(const gnt_terrain_types *tt, const gnt_chain_points *pts, double *mu);
+
+/* Per segment (LuGre at the right wheel, at the left wheel): out has 2 n GNT_LUGRE_N entries. */
+void gnt_wheel_lugre(const gnt_terrain_types *tt, const gnt_chain_points *pts, double *out);
+
+#endif

@@ -1,0 +1,605 @@
+"""The C mechanics (build/native/gnt_fmu/*.c) against the Python model, the executable specification.
+
+The C sources are compiled with the system gcc into a shared library (``-O2 -shared -fPIC -std=c99 -Wall
+-Wextra -Werror``) in a temporary folder and loaded with ctypes; each vehicle is packed into the flat
+parameter array of model.h by :func:`pack_parameters` below. The right-hand side, the outputs and the
+LuGre Jacobian must equal GNTModel / SlipGNTModel to 1e-11 normwise relative and componentwise (each
+entry to 1e-11 of its own size, or an absolute floor of 1e-12 times the vector's size for entries that
+are zero or nearly so), on random configurations and inputs: the shipped presets, random segments for
+N = 0..6 (on-, off- and negative-offset hitches, drag, rolling resistance, brakes, slopes), a height
+map (inside the grid and beyond it, where FITPACK clamps) and terrain areas, both friction models.
+The componentwise bound is what catches a wrong sign in a small term; each case also asserts that the
+terms it means to exercise are nonzero there.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+import subprocess
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import vehicle_dict
+from gnt_fmu.config import ConfigError, load_vehicle, preset_names, vehicle_from_dict
+from gnt_fmu.model import GNTModel
+from gnt_fmu.slip import SlipGNTModel
+from gnt_fmu.variables import output_variables
+
+ROOT = Path(__file__).resolve().parents[1]
+NATIVE = ROOT / "build" / "native" / "gnt_fmu"
+SOURCES = ("kinematics.c", "dynamics.c", "forces.c", "power.c", "terrain.c", "slip.c", "model.c")
+CFLAGS = ("-O2", "-shared", "-fPIC", "-std=c99", "-Wall", "-Wextra", "-Werror")
+REL = 1e-11            # relative, normwise and per entry
+FLOOR = 1e-12          # absolute floor per entry, times the vector's norm (entries at or near zero)
+
+
+# a C loop over the rhs for the cost measurement: test-only code, compiled into the test's library
+BENCH_C = r"""
+#include <time.h>
+#include "model.h"
+double gnt_test_bench_rhs(gnt_model *model, const double *x, const double *u, double *xdot, long calls)
+{
+    clock_t start = clock();
+    long k;
+    for (k = 0; k < calls; k++) {
+        gnt_rhs(model, 0.0, x, u, xdot);
+        __asm__ __volatile__("" : : "g"(xdot) : "memory");   /* keep every call */
+    }
+    return (double)(clock() - start) / CLOCKS_PER_SEC;
+}
+"""
+
+# ------------------------------------------------------------------------------- parameter packing
+# The layout is defined once, in the comment block of build/native/gnt_fmu/model.h ("Parameter array");
+# this packer follows it (gnt_param_count and layout_sizes must agree, tested). Raw vehicle-file values in
+# SI units; the C side derives the model's parameters (axle loads, inertias, drag coefficients) itself.
+# A height map enters as the knots and coefficients of the very spline the Python model evaluates
+# (scipy's RectBivariateSpline, kx = ky = 3, s = 0), computed here at build time. (build/ holds no
+# Python, README "Layout": a native FMU recipe would take this function into fmu_packaging/.)
+PARAMS_VERSION = 1
+HEADER = 16
+LUGRE_N = 6
+SEGMENT_KEYS = ("a", "b", "L", "Lh", "m", "I", "r", "m_w", "I_w", "Cd", "A")   # then terrain.mu_rr[i]
+SEGMENT_N = len(SEGMENT_KEYS) + 1
+AREA_N = 5 + LUGRE_N
+FRICTION_CODES = {"rolling": 0, "lugre": 1}
+
+
+def height_spline(vehicle):
+    """(tx, ty, c) of the vehicle's height-map spline, or None for a plane (the model's own spline)."""
+    from gnt_fmu.terrain import HeightField
+
+    height = HeightField.from_spec(vehicle.terrain)
+    if height.is_plane:
+        return None
+    tx, ty, c = height._spline.tck[:3]
+    assert tuple(height._spline.degrees) == (3, 3)
+    return np.asarray(tx, float), np.asarray(ty, float), np.asarray(c, float)
+
+
+def layout_sizes(n_segments: int, n_areas: int, ntx: int = 0, nty: int = 0) -> int:
+    """Length of the parameter array (as gnt_param_count)."""
+    size = HEADER + LUGRE_N + SEGMENT_N * n_segments + AREA_N * n_areas
+    if ntx:
+        size += ntx + nty + (ntx - 4) * (nty - 4)
+    return size
+
+
+def pack_parameters(vehicle) -> np.ndarray:
+    """The parameter array of ``vehicle`` (model.h)."""
+    terrain, opts, env = vehicle.terrain, vehicle.options, vehicle.environment
+    spline = height_spline(vehicle)
+    ntx, nty = (len(spline[0]), len(spline[1])) if spline is not None else (0, 0)
+    header = [PARAMS_VERSION, len(vehicle.segments), FRICTION_CODES[opts.friction_model], len(terrain.areas),
+              ntx, nty, env.g, env.rho_air, terrain.slope[0], terrain.slope[1], terrain.smoothing,
+              opts.v_eps_roll, opts.v_eps_drag, opts.omega_eps_brake, opts.jackknife_limit, 0.0]
+    assert len(header) == HEADER
+    values = header + list(terrain.lugre.as_tuple())
+    for i, seg in enumerate(vehicle.segments):
+        values += [getattr(seg, key) for key in SEGMENT_KEYS] + [terrain.mu_rr[i]]
+    for area in terrain.areas:
+        values += [area.mu_rr, area.x[0], area.x[1], area.y[0], area.y[1], *area.lugre.as_tuple()]
+    if spline is not None:
+        values += list(spline[0]) + list(spline[1]) + list(spline[2])
+    out = np.array(values, dtype=float)
+    assert out.size == layout_sizes(len(vehicle.segments), len(terrain.areas), ntx, nty)
+    return out
+
+
+STATS: dict[str, dict[str, float]] = {}
+
+
+def record(case: str, kind: str, value: float) -> None:
+    entry = STATS.setdefault(case, {})
+    entry[kind] = max(entry.get(kind, 0.0), value)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def report_stats():
+    yield
+    if STATS:
+        width = max(len(c) for c in STATS)
+        print("\nmax relative differences C vs Python (normwise rhs / per-entry rhs / outputs / jacobian):")
+        for case, entry in sorted(STATS.items()):
+            print(f"  {case:<{width}}  " + "  ".join(f"{k} {v:.2e}" for k, v in sorted(entry.items())))
+
+
+# ------------------------------------------------------------------------------------------- library
+@pytest.fixture(scope="module")
+def lib(tmp_path_factory):
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.skip("no gcc on this machine")
+    folder = tmp_path_factory.mktemp("native_mechanics")
+    bench = folder / "bench.c"
+    bench.write_text(BENCH_C)
+    target = folder / "libgnt_mechanics.so"
+    cmd = [gcc, *CFLAGS, "-I", str(NATIVE), *(str(NATIVE / s) for s in SOURCES), str(bench), "-o", str(target), "-lm"]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    so = ctypes.CDLL(str(target))
+    dp, vp = ctypes.POINTER(ctypes.c_double), ctypes.c_void_p
+    for name, res, args in (
+            ("gnt_model_sizeof", ctypes.c_size_t, ()),
+            ("gnt_param_count", ctypes.c_size_t, (ctypes.c_int,) * 4),
+            ("gnt_model_init", ctypes.c_int, (vp, dp, ctypes.c_size_t, ctypes.c_char_p, ctypes.c_size_t)),
+            ("gnt_model_free", None, (vp,)),
+            ("gnt_n_states", ctypes.c_int, (vp,)),
+            ("gnt_n_outputs", ctypes.c_int, (vp,)),
+            ("gnt_check_inputs", ctypes.c_int, (dp,)),
+            ("gnt_rhs", ctypes.c_int, (vp, ctypes.c_double, dp, dp, dp)),
+            ("gnt_outputs", ctypes.c_int, (vp, dp, dp, dp)),
+            ("gnt_output_name", ctypes.c_int, (vp, ctypes.c_int, ctypes.c_char_p, ctypes.c_size_t)),
+            ("gnt_input_name", ctypes.c_int, (ctypes.c_int, ctypes.c_char_p, ctypes.c_size_t)),
+            ("gnt_kinetic_energy", ctypes.c_double, (vp, dp)),
+            ("gnt_potential_energy", ctypes.c_double, (vp, dp, ctypes.c_double, ctypes.c_double)),
+            ("gnt_jacobian", ctypes.c_int, (vp, ctypes.c_double, dp, dp, dp)),
+            ("gnt_initial_state", None, (vp, ctypes.c_double, ctypes.c_double, dp, ctypes.c_double,
+                                         ctypes.c_double, dp)),
+            ("gnt_jackknife_margin", ctypes.c_double, (vp, dp)),
+            ("gnt_test_bench_rhs", ctypes.c_double, (vp, dp, dp, dp, ctypes.c_long))):
+        fn = getattr(so, name)
+        fn.restype, fn.argtypes = res, list(args)
+    return so
+
+
+def as_ptr(array: np.ndarray):
+    assert array.dtype == np.float64 and array.flags.c_contiguous
+    return array.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+
+class NativeModel:
+    """A C gnt_model built from a Vehicle, with numpy in and out."""
+
+    def __init__(self, lib, vehicle, params=None):
+        self.lib = lib
+        self.params = pack_parameters(vehicle) if params is None else params
+        self.memory = ctypes.create_string_buffer(lib.gnt_model_sizeof())
+        self.ptr = ctypes.cast(self.memory, ctypes.c_void_p)
+        msg = ctypes.create_string_buffer(256)
+        self.status = lib.gnt_model_init(self.ptr, as_ptr(self.params), self.params.size, msg, 256)
+        self.message = msg.value.decode()
+        self.ok = self.status == 0
+        if self.ok:
+            self.n_states = lib.gnt_n_states(self.ptr)
+            self.n_outputs = lib.gnt_n_outputs(self.ptr)
+
+    def __del__(self):
+        if getattr(self, "ok", False):
+            self.lib.gnt_model_free(self.ptr)
+
+    def rhs(self, x, u):
+        x, u = np.ascontiguousarray(x, float), np.ascontiguousarray(u, float)
+        out = np.empty(self.n_states)
+        assert self.lib.gnt_rhs(self.ptr, 0.0, as_ptr(x), as_ptr(u), as_ptr(out)) == 0
+        return out
+
+    def outputs(self, x, u):
+        x, u = np.ascontiguousarray(x, float), np.ascontiguousarray(u, float)
+        out = np.empty(self.n_outputs)
+        assert self.lib.gnt_outputs(self.ptr, as_ptr(x), as_ptr(u), as_ptr(out)) == 0
+        return out
+
+    def jacobian(self, x, u):
+        x, u = np.ascontiguousarray(x, float), np.ascontiguousarray(u, float)
+        out = np.empty((self.n_states, self.n_states))
+        assert self.lib.gnt_jacobian(self.ptr, 0.0, as_ptr(x), as_ptr(u), as_ptr(out)) == 0
+        return out
+
+    def output_names(self):
+        buf = ctypes.create_string_buffer(64)
+        names = []
+        for k in range(self.n_outputs):
+            assert self.lib.gnt_output_name(self.ptr, k, buf, 64) == 0
+            names.append(buf.value.decode())
+        return names
+
+
+# ------------------------------------------------------------------------------------------ compare
+def compare(case: str, kind: str, native, python, floor=FLOOR):
+    """Normwise and per-entry relative agreement; records the measured differences."""
+    native, python = np.asarray(native, float).ravel(), np.asarray(python, float).ravel()
+    assert native.shape == python.shape
+    assert np.all(np.isfinite(native)), f"{case} {kind}: non-finite C values"
+    scale = np.linalg.norm(python)
+    diff = np.abs(native - python)
+    normwise = np.linalg.norm(diff) / scale if scale else np.linalg.norm(diff)
+    per_entry = diff / np.maximum(np.abs(python), floor * scale)
+    record(case, f"{kind}_norm", normwise)
+    record(case, f"{kind}_entry", float(per_entry.max(initial=0.0)))
+    worst = int(np.argmax(per_entry)) if per_entry.size else 0
+    assert normwise <= REL, f"{case} {kind}: normwise {normwise:.3g}"
+    assert per_entry.max(initial=0.0) <= REL, (f"{case} {kind}: entry {worst}: C {native[worst]!r} "
+                                               f"Python {python[worst]!r}")
+
+
+def python_model(vehicle):
+    return SlipGNTModel(vehicle) if vehicle.options.friction_model == "lugre" else GNTModel(vehicle)
+
+
+def with_friction(vehicle, friction):
+    return replace(vehicle, options=replace(vehicle.options, friction_model=friction))
+
+
+def random_state(model, rng, box=((-40.0, 40.0), (-40.0, 40.0)), slow=False):
+    """A random configuration: headings with joint angles within +-1.2 rad, wheel speeds from creeping
+    (the smooth-sign regions of brakes and rolling resistance) to fast, LuGre slips and bristles."""
+    n = model.n_segments
+    x = np.zeros(model.n_states)
+    x[0], x[1] = rng.uniform(*box[0]), rng.uniform(*box[1])
+    psi = [rng.uniform(-math.pi, math.pi)]
+    for _ in range(1, n):
+        psi.append(psi[-1] - rng.uniform(-1.2, 1.2))
+    x[model.i_psi] = psi
+    x[model.i_phi] = rng.uniform(-50, 50, 2 * n)
+    speed = rng.choice([0.004, 0.05, 2.0, 15.0]) if not slow else 0.004
+    x[model.i_nu] = rng.uniform(-speed, speed, 2) + (rng.uniform(-speed, speed) if rng.random() < 0.7 else 0.0)
+    x[model.i_energy] = rng.uniform(-100, 100, len(x[model.i_energy]))
+    if isinstance(model, SlipGNTModel):
+        from gnt_fmu.kinematics import chain_twists
+        tw = chain_twists(model.geometry, psi, x[model.i_nu])
+        spins = []
+        for i in range(n):
+            b, r = model.geometry.b[i], model.geometry.r[i]
+            spins += [(tw.v[i] + b * tw.w[i]) / r, (tw.v[i] - b * tw.w[i]) / r]
+        slip = rng.choice([1e-3, 0.05, 1.0, 10.0])
+        x[model.i_spin] = np.array(spins) + rng.uniform(-slip, slip, 2 * n)
+        x[model.i_z] = rng.uniform(-0.03, 0.03, 2 * n)
+    return x
+
+
+def random_input(rng):
+    u = np.array([rng.uniform(-4, 4), rng.uniform(-4, 4), rng.uniform(0, 3), rng.uniform(0, 3),
+                  rng.uniform(-0.08, 0.08), rng.uniform(-0.08, 0.08)])
+    if rng.random() < 0.2:
+        u[2:4] = 0.0
+    if rng.random() < 0.2:
+        u[4:6] = 0.0
+    return u
+
+
+def check_vehicle(lib, case, vehicle, rng, samples=12, box=((-40.0, 40.0), (-40.0, 40.0)), outputs=True,
+                  jacobian=True):
+    """C against Python at `samples` random (x, u); returns the Python rhs values for the callers' checks."""
+    model = python_model(vehicle)
+    native = NativeModel(lib, vehicle)
+    assert native.ok, native.message
+    assert native.n_states == model.n_states
+    seen = []
+    for _ in range(samples):
+        x, u = random_state(model, rng, box), random_input(rng)
+        expected = model.rhs(0.0, x, u)
+        compare(case, "rhs", native.rhs(x, u), expected)
+        seen.append(expected)
+        if outputs:
+            out = model.outputs(x, u)
+            compare(case, "out", native.outputs(x, u), list(out.values()))
+        if jacobian and isinstance(model, SlipGNTModel):
+            compare(case, "jac", native.jacobian(x, u), model.jacobian(0.0, x, u))
+    return model, np.array(seen)
+
+
+# ------------------------------------------------------------------------------ random vehicles
+def random_vehicle(rng, n_trailers, friction="rolling", hitch=None, **terrain):
+    """Random segments (validated: every static axle load > 0); hitch 'on', 'off', 'neg' or mixed."""
+    for _ in range(200):
+        raw = vehicle_dict(n_trailers, mu_rr=[float(v) for v in rng.uniform(0.0, 0.06, n_trailers + 1)],
+                           slope=[float(v) for v in rng.uniform(-0.1, 0.1, 2)], rho_air=float(rng.uniform(0.8, 1.4)),
+                           g=float(rng.uniform(9.7, 9.9)))
+        for i, seg in enumerate(raw["segment"]):
+            seg.update(a=float(rng.uniform(-0.15, 0.25)), b=float(rng.uniform(0.12, 0.45)),
+                       m=float(rng.uniform(4.0, 60.0)), I=float(rng.uniform(0.05, 3.0)),
+                       r=float(rng.uniform(0.05, 0.3)), m_w=float(rng.uniform(0.1, 3.0)),
+                       I_w=float(rng.uniform(5e-4, 0.05)), Cd=float(rng.uniform(0.0, 1.2)),
+                       A=float(rng.uniform(0.0, 0.8)))
+            if i:
+                kind = hitch or rng.choice(["on", "off", "neg"])
+                seg["L"] = float(rng.uniform(0.15, 1.2))
+                seg["Lh"] = {"on": 0.0, "off": float(rng.uniform(0.05, 0.5)), "neg": float(rng.uniform(-0.3, -0.02))}[kind]
+        raw["model"] = {"friction_model": friction, "v_eps_roll": float(rng.uniform(0.005, 0.05)),
+                        "omega_eps_brake": float(rng.uniform(0.005, 0.05)),
+                        "v_eps_drag": float(rng.uniform(1e-4, 1e-2))}
+        raw["terrain"].update(terrain)
+        try:
+            return vehicle_from_dict(raw)
+        except ConfigError:
+            continue
+    raise AssertionError("no valid random vehicle")
+
+
+@pytest.mark.parametrize("friction", ["rolling", "lugre"])
+@pytest.mark.parametrize("n_trailers", range(7))
+def test_rhs_and_outputs_equal_python_random_segments(lib, rng, n_trailers, friction):
+    seen = []
+    for hitch in ("on", "off", "neg", None):
+        if n_trailers == 0 and hitch is not None:
+            continue
+        vehicle = random_vehicle(rng, n_trailers, friction, hitch)
+        model, values = check_vehicle(lib, f"random N={n_trailers} {friction}", vehicle, rng, samples=8)
+        seen.append(values)
+    values = np.concatenate(seen)
+    energy = model.i_energy.start
+    # every term the random cases mean to exercise is there (so a sign error in it cannot hide)
+    for k, name in enumerate(("P_mech", "P_regen", "P_drag", "P_roll", "P_brake", "P_grav")):
+        assert np.abs(values[:, energy + k]).max() > 1e-3, name
+    assert np.abs(values[:, model.i_nu]).max() > 1e-3
+    if friction == "lugre":
+        assert np.abs(values[:, energy + 6]).max() > 1e-3 and np.abs(values[:, energy + 7]).max() > 1e-3
+
+
+@pytest.mark.parametrize("friction", ["rolling", "lugre"])
+@pytest.mark.parametrize("name", preset_names())
+def test_rhs_and_outputs_equal_python_presets(lib, rng, name, friction):
+    vehicle = with_friction(load_vehicle(name), friction)
+    check_vehicle(lib, f"preset {name} {friction}", vehicle, rng, samples=15)
+
+
+def test_output_names_are_output_variables(lib):
+    for n_trailers in (0, 1, 3):
+        for friction in ("rolling", "lugre"):
+            vehicle = with_friction(random_vehicle(np.random.default_rng(n_trailers), n_trailers), friction)
+            native = NativeModel(lib, vehicle)
+            expected = list(output_variables(n_trailers + 1, slip=friction == "lugre"))
+            assert native.output_names() == expected == python_model(vehicle).output_names()
+    buf = ctypes.create_string_buffer(32)
+    names = []
+    for k in range(6):
+        assert lib.gnt_input_name(k, buf, 32) == 0
+        names.append(buf.value.decode())
+    from gnt_fmu.model import INPUT_NAMES
+    assert tuple(names) == INPUT_NAMES and lib.gnt_input_name(6, buf, 32) != 0
+
+
+# ------------------------------------------------------------------------------------ height map
+def hills_vehicle(tmp_path, n_trailers, friction, **extra):
+    xs = np.linspace(-5, 30, 15)
+    ys = np.linspace(-20, 20, 12)
+    with open(tmp_path / "hills.csv", "w") as f:            # the height field of tests/test_energy.py
+        f.write("y\\x," + ",".join(f"{x:g}" for x in xs) + "\n")
+        for y in ys:
+            f.write(f"{y:g}," + ",".join(f"{0.3 * np.sin(0.3 * x) * np.cos(0.2 * y) + 0.02 * x:.6f}" for x in xs) + "\n")
+    raw = vehicle_dict(n_trailers, mu_rr=0.02, slope=(0.01, -0.02), Cd=0.8, A=0.4,
+                       model={"friction_model": friction}, **extra)
+    raw["terrain"]["heightmap"] = "hills.csv"
+    return vehicle_from_dict(raw, base_dir=tmp_path)
+
+
+@pytest.mark.parametrize("friction", ["rolling", "lugre"])
+def test_height_map_equals_python(lib, rng, tmp_path, friction):
+    """The bicubic spline (FITPACK knots and coefficients from scipy, evaluated in C) inside the grid,
+    and beyond it, where FITPACK clamps the point onto the grid's edge."""
+    for n_trailers in (1, 3):
+        vehicle = hills_vehicle(tmp_path, n_trailers, friction)
+        model, values = check_vehicle(lib, f"heightmap {friction}", vehicle, rng, samples=20,
+                                      box=((-2.0, 27.0), (-17.0, 17.0)))
+        assert np.abs(values[:, model.i_energy.start + 5]).max() > 1e-2       # P_grav
+        check_vehicle(lib, f"heightmap outside {friction}", vehicle, rng, samples=10,
+                      box=((-15.0, 45.0), (-35.0, 35.0)))
+    # the shipped example (examples/g1t_hills.toml, a 36 x 31 grid)
+    vehicle = with_friction(load_vehicle(ROOT / "examples" / "g1t_hills.toml"), friction)
+    check_vehicle(lib, f"heightmap example {friction}", vehicle, rng, samples=20,
+                  box=((-8.0, 58.0), (-28.0, 28.0)))
+
+
+def test_height_field_values_and_gradients_equal_scipy(lib, rng, tmp_path):
+    """The height itself, point by point: a unicycle with its CoM on the axle and almost massless
+    wheels has PE = m g h(P); over the grid and beyond it, with the extra slope inputs (the gradients
+    are checked through the rhs in the other height-map tests)."""
+    vehicle = hills_vehicle(tmp_path, 0, "rolling", a=0.0, m_w=1e-9)
+    model = GNTModel(vehicle)
+    native = NativeModel(lib, vehicle)
+    x = np.zeros(model.n_states)
+    for _ in range(200):
+        x[0], x[1] = rng.uniform(-12, 40), rng.uniform(-30, 30)
+        extra = (rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1))
+        pe_c = lib.gnt_potential_energy(native.ptr, as_ptr(x), *extra)
+        pe_p = model.potential_energy(x, extra)
+        assert abs(pe_c - pe_p) <= REL * abs(pe_p) + 1e-12, (x[:2], pe_c, pe_p)
+        record("heightmap PE", "pe_entry", abs(pe_c - pe_p) / max(abs(pe_p), 1e-300))
+
+
+# ---------------------------------------------------------------------------------- terrain areas
+AREAS = [
+    {"type": "sand", "x": [5.0, 30.0], "y": [-10.0, 10.0]},
+    {"type": "grass", "x": [-20.0, 8.0], "y": [-3.0, 25.0], "lugre": {"mu_s": 0.6, "sigma0_per_m": 120.0}},
+    {"type": "mud", "mu_rr": 0.11, "x": [0.0, 3.0], "y": [-1.0, 2.0]},
+]
+
+
+@pytest.mark.parametrize("friction", ["rolling", "lugre"])
+def test_terrain_areas_equal_python(lib, rng, friction):
+    """Three overlapping areas (a preset, a preset with LuGre overrides, a custom mu_rr), the routes
+    sampled across their smooth borders, on a surface preset with LuGre overrides outside."""
+    terrain = {"surface": "gravel_packed", "areas": AREAS, "smoothing": 0.7, "lugre": {"sigma1_s_per_m": 2.0}}
+    for n_trailers in (0, 2, 4):
+        vehicle = random_vehicle(rng, n_trailers, friction, **terrain)
+        vehicle = replace(vehicle, terrain=replace(vehicle.terrain, mu_rr=tuple(
+            float(v) for v in rng.uniform(0.01, 0.03, n_trailers + 1))))
+        check_vehicle(lib, f"areas {friction}", vehicle, rng, samples=25, box=((-8.0, 12.0), (-6.0, 6.0)))
+    # at a border: the blended coefficient differs from both sides, and C follows it
+    model = python_model(vehicle)
+    from gnt_fmu.kinematics import chain_points
+    mus = model.terrain_types.wheel_coefficients(
+        chain_points(model.geometry, 5.0, 0.0, [1.0] * model.n_segments, [0.0] * model.n_segments))
+    assert len({round(m, 6) for pair in mus for m in pair}) > 1
+
+
+def test_heightmap_with_areas_lugre(lib, rng, tmp_path):
+    raw_vehicle = hills_vehicle(tmp_path, 2, "lugre")
+    terrain = replace(raw_vehicle.terrain, areas=load_areas(), smoothing=0.4)
+    vehicle = replace(raw_vehicle, terrain=terrain)
+    check_vehicle(lib, "heightmap+areas lugre", vehicle, rng, samples=25, box=((-2.0, 27.0), (-12.0, 12.0)))
+
+
+def load_areas():
+    raw = vehicle_dict(0)
+    raw["terrain"]["areas"] = AREAS
+    return vehicle_from_dict(raw).terrain.areas
+
+
+# ------------------------------------------------------------------------------- special states
+@pytest.mark.parametrize("friction", ["rolling", "lugre"])
+def test_standstill_and_exact_zeros(lib, friction):
+    """At rest, with brakes applied and no slope: every rate is zero in both; the brake and the
+    smooth signs vanish exactly (tanh(0) = 0); the slip ratio uses its floor."""
+    vehicle = with_friction(load_vehicle("G2T"), friction)
+    model, native = python_model(vehicle), NativeModel(lib, vehicle)
+    x = model.initial_state()
+    u = np.array([0.0, 0.0, 2.0, 2.0, 0.0, 0.0])
+    assert np.array_equal(native.rhs(x, u), model.rhs(0.0, x, u))
+    assert np.array_equal(native.outputs(x, u), np.array(list(model.outputs(x, u).values())))
+    u = np.array([1.5, -0.5, 0.0, 0.3, 0.02, 0.0])          # drive from rest on a slope
+    compare(f"standstill {friction}", "rhs", native.rhs(x, u), model.rhs(0.0, x, u))
+    compare(f"standstill {friction}", "out", native.outputs(x, u), list(model.outputs(x, u).values()))
+
+
+def test_energy_functions_equal_python(lib, rng):
+    for friction in ("rolling", "lugre"):
+        vehicle = random_vehicle(rng, 3, friction)
+        model, native = python_model(vehicle), NativeModel(lib, vehicle)
+        for _ in range(20):
+            x = random_state(model, rng)
+            ke = lib.gnt_kinetic_energy(native.ptr, as_ptr(x))
+            assert ke == pytest.approx(model.kinetic_energy(x), rel=REL, abs=0)
+            extra = tuple(rng.uniform(-0.05, 0.05, 2))
+            pe = lib.gnt_potential_energy(native.ptr, as_ptr(x), *extra)
+            assert abs(pe - model.potential_energy(x, extra)) <= REL * abs(model.potential_energy(x, extra)) + 1e-12
+
+
+def test_initial_state_and_jackknife_margin_equal_python(lib, rng):
+    from gnt_fmu.config import InitialState
+    from gnt_fmu.integration import _jackknife_event
+    for n_trailers in (0, 1, 4):
+        for friction in ("rolling", "lugre"):
+            vehicle = random_vehicle(rng, n_trailers, friction)
+            model, native = python_model(vehicle), NativeModel(lib, vehicle)
+            psi = [float(rng.uniform(-3, 3))]
+            for _ in range(n_trailers):
+                psi.append(psi[-1] - float(rng.uniform(-1.0, 1.0)))
+            init = InitialState(x=1.5, y=-2.0, psi=tuple(psi), omega_r0=3.0, omega_l0=-1.25)
+            expected = model.initial_state(init)
+            x = np.empty(native.n_states)
+            psi_c = np.array(psi)
+            lib.gnt_initial_state(native.ptr, 1.5, -2.0, as_ptr(psi_c), 3.0, -1.25, as_ptr(x))
+            assert np.array_equal(x, expected)
+            margin = _jackknife_event(model)
+            for _ in range(10):
+                x = random_state(model, rng)
+                assert lib.gnt_jackknife_margin(native.ptr, as_ptr(x)) == margin(0.0, x)
+
+
+def test_check_inputs_follows_the_python_rules(lib):
+    from gnt_fmu.model import input_problems
+    cases = [[0, 0, 0, 0, 0, 0], [1, -1, 0.5, 0, 0.1, -0.1], [0, 0, -1e-9, 0, 0, 0], [0, 0, 0, -2, 0, 0],
+             [math.nan, 0, 0, 0, 0, 0], [0, 0, 0, 0, math.inf, 0], [0, 0, -1, -1, 0, -math.inf]]
+    for u in cases:
+        u = np.array(u, float)
+        assert lib.gnt_check_inputs(as_ptr(u)) == len(input_problems(u))
+
+
+# --------------------------------------------------------------------------- parameter layout
+def test_parameter_layout_is_one_definition(lib, tmp_path):
+    """pack_parameters (layout_sizes) and gnt_param_count agree; a wrong length, version, structure or a lifting axle is
+    refused with a message, and the model's own axle-load rule is the Python's."""
+    for n_seg, n_areas, ntx, nty in ((1, 0, 0, 0), (4, 3, 0, 0), (2, 1, 19, 16)):
+        assert lib.gnt_param_count(n_seg, n_areas, ntx, nty) == layout_sizes(n_seg, n_areas, ntx, nty)
+    vehicle = hills_vehicle(tmp_path, 2, "lugre")
+    good = pack_parameters(vehicle)
+    assert NativeModel(lib, vehicle, good).ok
+    for broken, words in ((good[:-1].copy(), "length"), (np.r_[good, 0.0], "length")):
+        native = NativeModel(lib, vehicle, broken)
+        assert native.status == 1 and words in native.message
+    for index, value, words in ((0, 2.0, "version"), (1, 0.0, "n_segments"), (1, 2.5, "n_segments"),
+                                (2, 3.0, "friction"), (4, 5.0, "knots"), (11, 0.0, "epsilon"),
+                                (16 + 6 + 12 + 6, 0.0, "r must be"), (16 + 6 + 12 + 2, -0.1, "L must be"),
+                                (16 + 6 + 3, math.nan, "not finite")):
+        broken = good.copy()
+        broken[index] = value
+        native = NativeModel(lib, vehicle, broken)
+        assert native.status == 1 and words in native.message, (index, native.message)
+    # a trailer whose CoM is far behind a far-behind hitch lifts the tractor... the C rule mirrors Python's
+    raw = vehicle_dict(1)
+    raw["segment"][1].update(a=-1.0, Lh=0.0)
+    with pytest.raises(ConfigError):
+        vehicle_from_dict(raw)
+    lifted = pack_parameters(load_vehicle("G1T"))
+    lifted[16 + 6 + 12 + 0] = -1.0                          # trailer a: the trailer's own axle load < 0
+    native = NativeModel(lib, vehicle, lifted)
+    assert native.status == 1 and "axle load" in native.message
+
+
+# ------------------------------------------------------------------------------------ threads
+def test_two_models_in_two_threads(lib, rng):
+    """No shared state: two models evaluated concurrently (ctypes releases the GIL) give exactly the
+    single-threaded values."""
+    vehicles = [random_vehicle(rng, 3, "lugre"), random_vehicle(rng, 5, "rolling")]
+    natives = [NativeModel(lib, v) for v in vehicles]
+    models = [python_model(v) for v in vehicles]
+    cases = [[(random_state(m, rng), random_input(rng)) for _ in range(50)] for m in models]
+    expected = [[nat.rhs(x, u) for x, u in case] for nat, case in zip(natives, cases)]
+    results = [None, None]
+
+    def run(k):
+        out = []
+        for _ in range(200):
+            out = [natives[k].rhs(x, u) for x, u in cases[k]]
+        results[k] = out
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for k in range(2):
+        assert all(np.array_equal(a, b) for a, b in zip(results[k], expected[k]))
+
+
+# -------------------------------------------------------------------------------------- cost
+def test_rhs_cost_at_three_trailers(lib, rng):
+    """One C rhs call at N = 3, timed over a loop of 1e5 calls inside C (no ctypes overhead): printed;
+    bounded loosely (the machine is shared)."""
+    timings = {}
+    for friction in ("rolling", "lugre"):
+        vehicle = with_friction(load_vehicle("G3T"), friction)
+        model, native = python_model(vehicle), NativeModel(lib, vehicle)
+        x, u = random_state(model, rng), random_input(rng)
+        xdot = np.empty(native.n_states)
+        calls = 100_000
+        seconds = min(lib.gnt_test_bench_rhs(native.ptr, as_ptr(x), as_ptr(u), as_ptr(xdot), calls)
+                      for _ in range(3))
+        start = time.perf_counter()
+        for _ in range(2000):
+            model.rhs(0.0, x, u)
+        python = (time.perf_counter() - start) / 2000
+        timings[friction] = (seconds / calls, python)
+        compare(f"preset G3T {friction}", "rhs", xdot, model.rhs(0.0, x, u))
+        assert seconds / calls < 2e-5
+    print("\nrhs cost at N = 3 (C loop of 1e5 calls, best of 3; Python GNTModel.rhs for scale):")
+    for friction, (c, py) in timings.items():
+        print(f"  {friction:8s} C {c * 1e6:.3f} us/call   Python {py * 1e6:.1f} us/call   ratio {py / c:.0f}")
