@@ -10,7 +10,7 @@ Parameter names follow the vehicle file's key paths (``segment[2].m``,
 """
 from __future__ import annotations
 
-from gnt_kit.variables import Variable
+from gnt_kit.variables import Variable, integrator_parameters
 
 from . import keys
 from .model import INPUT_NAMES
@@ -137,9 +137,7 @@ def parameter_variables(n_segments: int, slip: bool = False) -> list[Variable]:
     if slip:
         params += [k.variable(f"terrain.lugre.{key}", f"LuGre {k.description} outside every terrain area")
                    for key, k in keys.LUGRE.items()]
-    params += [Variable("integrator.rtol", "1", "relative tolerance of the integration (DOP853; LSODA for "
-                        "the LuGre model; the master's tolerance is used when it is tighter)", min=0.0, max=1.0),
-               Variable("integrator.atol", "1", "absolute tolerance of the integration", min=0.0, max=1e3)]
+    params += integrator_parameters("DOP853; LSODA for the LuGre model")
     return params
 
 

@@ -48,3 +48,16 @@ class Key:
         """The FMU parameter of this key at ``path`` (e.g. ``segment[2].m``)."""
         return Variable(path, self.unit, self.description if description is None else description,
                         min=self.min, max=self.max)
+
+
+# The embedded integrator's tolerances, parameters of every FMU that integrates (GNTVehicle, Powertrain).
+INTEGRATOR = {"rtol": Key("1", "> 0", 1.0, "relative tolerance of the integration"),
+              "atol": Key("1", "> 0", 1e3, "absolute tolerance of the integration")}
+
+
+def integrator_parameters(method: str) -> list[Variable]:
+    """``integrator.rtol`` and ``integrator.atol`` of an FMU whose solver is ``method`` (for the description)."""
+    rtol, atol = INTEGRATOR["rtol"], INTEGRATOR["atol"]
+    return [rtol.variable("integrator.rtol", f"{rtol.description} ({method}; the master's tolerance is used "
+                                             "when it is tighter)"),
+            atol.variable("integrator.atol")]

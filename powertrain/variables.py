@@ -6,9 +6,7 @@ declaration (:data:`powertrain.config.KEYS`).
 """
 from __future__ import annotations
 
-from gnt_kit.variables import Variable
-
-from gnt_kit.variables import Key
+from gnt_kit.variables import Key, Variable, integrator_parameters
 
 from .config import KEYS, OCV_KEY, TOP_KEYS
 from .control import REGEN_LIMITS
@@ -86,9 +84,7 @@ def parameter_variables(raw: dict) -> list[Variable]:
                 params += [_declared(f"{path}[{k}]", OCV_KEY, f" at ocv_soc[{k}]") for k in range(len(value))]
             else:
                 params.append(_declared(path, KEYS[section][key]))
-    params += [Variable("integrator.rtol", "1", "relative tolerance (the master's is used when tighter)",
-                        min=0.0, max=1.0),
-               Variable("integrator.atol", "1", "absolute tolerance", min=0.0, max=1e3)]
+    params += integrator_parameters("LSODA")
     return params
 
 
