@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import ctypes
 import math
-import shutil
-import subprocess
 import threading
 import time
 from dataclasses import replace
@@ -26,6 +24,7 @@ import numpy as np
 import pytest
 
 from conftest import vehicle_dict
+from native_build_helpers import build_library
 from gnt_fmu.config import ConfigError, load_vehicle, preset_names, vehicle_from_dict
 from gnt_fmu.model import GNTModel
 from gnt_fmu.slip import SlipGNTModel
@@ -34,7 +33,6 @@ from gnt_fmu.variables import output_variables
 ROOT = Path(__file__).resolve().parents[1]
 NATIVE = ROOT / "build" / "native" / "gnt_fmu"
 SOURCES = ("kinematics.c", "dynamics.c", "forces.c", "power.c", "terrain.c", "slip.c", "model.c")
-CFLAGS = ("-O2", "-shared", "-fPIC", "-std=c99", "-Wall", "-Wextra", "-Werror")
 REL = 1e-11            # relative, normwise and per entry
 FLOOR = 1e-12          # absolute floor per entry, times the vector's norm (entries at or near zero)
 
@@ -133,40 +131,31 @@ def report_stats():
 # ------------------------------------------------------------------------------------------- library
 @pytest.fixture(scope="module")
 def lib(tmp_path_factory):
-    gcc = shutil.which("gcc")
-    if gcc is None:
-        pytest.skip("no gcc on this machine")
     folder = tmp_path_factory.mktemp("native_mechanics")
     bench = folder / "bench.c"
     bench.write_text(BENCH_C)
-    target = folder / "libgnt_mechanics.so"
-    cmd = [gcc, *CFLAGS, "-I", str(NATIVE), *(str(NATIVE / s) for s in SOURCES), str(bench), "-o", str(target), "-lm"]
-    done = subprocess.run(cmd, capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
-    so = ctypes.CDLL(str(target))
     dp, vp = ctypes.POINTER(ctypes.c_double), ctypes.c_void_p
-    for name, res, args in (
-            ("gnt_model_sizeof", ctypes.c_size_t, ()),
-            ("gnt_param_count", ctypes.c_size_t, (ctypes.c_int,) * 4),
-            ("gnt_model_init", ctypes.c_int, (vp, dp, ctypes.c_size_t, ctypes.c_char_p, ctypes.c_size_t)),
-            ("gnt_model_free", None, (vp,)),
-            ("gnt_n_states", ctypes.c_int, (vp,)),
-            ("gnt_n_outputs", ctypes.c_int, (vp,)),
-            ("gnt_check_inputs", ctypes.c_int, (dp,)),
-            ("gnt_rhs", ctypes.c_int, (vp, ctypes.c_double, dp, dp, dp)),
-            ("gnt_outputs", ctypes.c_int, (vp, dp, dp, dp)),
-            ("gnt_output_name", ctypes.c_int, (vp, ctypes.c_int, ctypes.c_char_p, ctypes.c_size_t)),
-            ("gnt_input_name", ctypes.c_int, (ctypes.c_int, ctypes.c_char_p, ctypes.c_size_t)),
-            ("gnt_kinetic_energy", ctypes.c_double, (vp, dp)),
-            ("gnt_potential_energy", ctypes.c_double, (vp, dp, ctypes.c_double, ctypes.c_double)),
-            ("gnt_jacobian", ctypes.c_int, (vp, ctypes.c_double, dp, dp, dp)),
-            ("gnt_initial_state", None, (vp, ctypes.c_double, ctypes.c_double, dp, ctypes.c_double,
-                                         ctypes.c_double, dp)),
-            ("gnt_jackknife_margin", ctypes.c_double, (vp, dp)),
-            ("gnt_test_bench_rhs", ctypes.c_double, (vp, dp, dp, dp, ctypes.c_long))):
-        fn = getattr(so, name)
-        fn.restype, fn.argtypes = res, list(args)
-    return so
+    signatures = (
+        ("gnt_model_sizeof", ctypes.c_size_t, ()),
+        ("gnt_param_count", ctypes.c_size_t, (ctypes.c_int,) * 4),
+        ("gnt_model_init", ctypes.c_int, (vp, dp, ctypes.c_size_t, ctypes.c_char_p, ctypes.c_size_t)),
+        ("gnt_model_free", None, (vp,)),
+        ("gnt_n_states", ctypes.c_int, (vp,)),
+        ("gnt_n_outputs", ctypes.c_int, (vp,)),
+        ("gnt_check_inputs", ctypes.c_int, (dp,)),
+        ("gnt_rhs", ctypes.c_int, (vp, ctypes.c_double, dp, dp, dp)),
+        ("gnt_outputs", ctypes.c_int, (vp, dp, dp, dp)),
+        ("gnt_output_name", ctypes.c_int, (vp, ctypes.c_int, ctypes.c_char_p, ctypes.c_size_t)),
+        ("gnt_input_name", ctypes.c_int, (ctypes.c_int, ctypes.c_char_p, ctypes.c_size_t)),
+        ("gnt_kinetic_energy", ctypes.c_double, (vp, dp)),
+        ("gnt_potential_energy", ctypes.c_double, (vp, dp, ctypes.c_double, ctypes.c_double)),
+        ("gnt_jacobian", ctypes.c_int, (vp, ctypes.c_double, dp, dp, dp)),
+        ("gnt_initial_state", None, (vp, ctypes.c_double, ctypes.c_double, dp, ctypes.c_double,
+                                     ctypes.c_double, dp)),
+        ("gnt_jackknife_margin", ctypes.c_double, (vp, dp)),
+        ("gnt_test_bench_rhs", ctypes.c_double, (vp, dp, dp, dp, ctypes.c_long)))
+    return build_library([*(NATIVE / s for s in SOURCES), bench], folder / "libgnt_mechanics.so", include=[NATIVE],
+                         signatures=signatures)
 
 
 def as_ptr(array: np.ndarray):

@@ -2,7 +2,7 @@
 
 The C sources and the test problems below (PROBLEMS_C: right-hand sides, Jacobians, event functions)
 are compiled with the system gcc into a shared library (``-O2 -shared -fPIC -std=c99 -Wall -Wextra
--Werror``) in a temporary folder and driven through ctypes. What is checked:
+-Werror``, tests/native_build_helpers.py) in a temporary folder and driven through ctypes. What is checked:
 
 * DOP853 takes scipy's steps: with scipy's own step logic (``scipy.integrate.DOP853``) and only its dot
   products done in the C code's order, every accepted step time and state is bit-identical; against
@@ -26,18 +26,17 @@ from __future__ import annotations
 
 import ctypes as C
 import math
-import shutil
-import subprocess
 import threading
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from native_build_helpers import CFLAGS, build_library, compile_c
+
 ROOT = Path(__file__).resolve().parents[1]
 SOLVERS = ROOT / "build" / "native" / "solvers"
 SOURCES = ("ode_common.c", "dop853.c", "rodas5p.c")
-CFLAGS = ("-O2", "-shared", "-fPIC", "-std=c99", "-Wall", "-Wextra", "-Werror")
 
 OK, EVENT = 0, 1
 ERR = {"ARGUMENT": -1, "STEP_UNDERFLOW": -2, "TOO_MUCH_WORK": -3, "NONFINITE": -4, "RHS": -5, "JACOBIAN": -6,
@@ -249,24 +248,10 @@ def darr(values):
 # ------------------------------------------------------------------------------------------- library
 @pytest.fixture(scope="module")
 def lib(tmp_path_factory):
-    gcc = shutil.which("gcc")
-    if gcc is None:
-        pytest.skip("no gcc on this machine")
     folder = tmp_path_factory.mktemp("native_solvers")
     (folder / "problems.c").write_text(PROBLEMS_C)
-    target = folder / "libgnt_solvers.so"
-    cmd = [gcc, *CFLAGS, "-I", str(SOLVERS), *(str(SOLVERS / s) for s in SOURCES), str(folder / "problems.c"),
-           "-o", str(target), "-lm"]
-    done = subprocess.run(cmd, capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
-    so = C.CDLL(str(target))
     vp, dp, szp = C.c_void_p, C.POINTER(C.c_double), C.POINTER(C.c_size_t)
-    so.gnt_ode_default_options.restype = Options
-    so.gnt_ode_status_name.restype = C.c_char_p
-    so.gnt_ode_status_name.argtypes = [C.c_int]
-    for kind in ("dop853", "rodas5p"):
-        for name, res, args in (
-                ("create", C.c_int, (C.c_size_t, C.c_int, C.POINTER(vp))),
+    mirrored = (("create", C.c_int, (C.c_size_t, C.c_int, C.POINTER(vp))),
                 ("free", None, (vp,)),
                 ("restart", C.c_int, (vp, C.c_double, dp, C.c_double)),
                 ("advance", C.c_int, (vp, C.c_double, dp)),
@@ -277,27 +262,22 @@ def lib(tmp_path_factory):
                 ("set_max_rhs", None, (vp, C.c_long)),
                 ("copy", C.c_int, (vp, vp)),
                 ("serialize", C.c_int, (vp, vp, C.c_size_t, szp)),
-                ("deserialize", C.c_int, (vp, vp, C.c_size_t))):
-            f = getattr(so, f"gnt_{kind}_{name}")
-            f.restype, f.argtypes = res, list(args)
-    so.gnt_dop853_init.restype = C.c_int
-    so.gnt_dop853_init.argtypes = [vp, vp, vp, vp, C.POINTER(Options), C.c_double, dp]
-    so.gnt_rodas5p_init.restype = C.c_int
-    so.gnt_rodas5p_init.argtypes = [vp, vp, vp, vp, vp, C.POINTER(Options), C.c_double, dp]
-    so.gnt_rodas5p_coefficients.restype = None
-    so.gnt_rodas5p_coefficients.argtypes = [dp] * 6
-    return so
+                ("deserialize", C.c_int, (vp, vp, C.c_size_t)))
+    signatures = [(f"gnt_{kind}_{name}", res, args) for kind in ("dop853", "rodas5p") for name, res, args in mirrored]
+    signatures += [("gnt_ode_default_options", Options, ()),
+                   ("gnt_ode_status_name", C.c_char_p, (C.c_int,)),
+                   ("gnt_dop853_init", C.c_int, (vp, vp, vp, vp, C.POINTER(Options), C.c_double, dp)),
+                   ("gnt_rodas5p_init", C.c_int, (vp, vp, vp, vp, vp, C.POINTER(Options), C.c_double, dp)),
+                   ("gnt_rodas5p_coefficients", None, (dp,) * 6)]
+    return build_library([*(SOLVERS / s for s in SOURCES), folder / "problems.c"], folder / "libgnt_solvers.so",
+                         include=[SOLVERS], signatures=signatures)
 
 
 def test_each_solver_compiles_alone_without_warnings(tmp_path):
     """Each solver with its shared part, as a unit of its own, pedantic C99: no warning."""
-    gcc = shutil.which("gcc")
-    if gcc is None:
-        pytest.skip("no gcc on this machine")
     for source in ("dop853.c", "rodas5p.c"):
-        cmd = [gcc, *CFLAGS, "-pedantic", str(SOLVERS / source), str(SOLVERS / "ode_common.c"),
-               "-o", str(tmp_path / f"{source}.so"), "-lm"]
-        done = subprocess.run(cmd, capture_output=True, text=True)
+        done = compile_c([SOLVERS / source, SOLVERS / "ode_common.c"], tmp_path / f"{source}.so",
+                         flags=(*CFLAGS, "-pedantic"))
         assert done.returncode == 0 and not done.stderr, done.stderr
 
 

@@ -30,6 +30,7 @@ import numpy as np
 import pytest
 
 from fmu_packaging import native_toolchain as nt
+from native_build_helpers import declare
 
 pytestmark = pytest.mark.fmu          # builds FMUs (the mutation run deselects these)
 
@@ -330,11 +331,8 @@ class Library:
     }
 
     def __init__(self, path: Path, guid: str = GUID):
-        self.dll = ctypes.CDLL(str(path))
+        self.dll = declare(ctypes.CDLL(str(path)), self.SIGNATURES)
         self.guid = guid
-        for name, (restype, argtypes) in self.SIGNATURES.items():
-            function = getattr(self.dll, name)
-            function.restype, function.argtypes = restype, argtypes
         self.messages: list[tuple[int, str, str]] = []
         self._lock = threading.Lock()
 

@@ -350,6 +350,25 @@ void gnt_evaluate_rolling(gnt_model *model, const double *x, const double *u, gn
                              ev->eq.p_grav, &ev->powers);
 }
 
+int gnt_common_rates(const gnt_model *model, const gnt_evaluation *ev, double *xdot)
+{
+    int i, k;
+    xdot[0] = model->tw.v[0] * model->tw.cos[0];
+    xdot[1] = model->tw.v[0] * model->tw.sin[0];
+    for (i = 0; i < model->n; i++)
+        xdot[model->i_psi + i] = model->tw.w[i];
+    xdot[model->i_nu] = ev->nu_dot[0];
+    xdot[model->i_nu + 1] = ev->nu_dot[1];
+    k = model->i_energy;
+    xdot[k++] = ev->powers.P_mech;
+    xdot[k++] = ev->powers.P_regen;
+    xdot[k++] = ev->powers.P_drag;
+    xdot[k++] = ev->powers.P_roll;
+    xdot[k++] = ev->powers.P_brake;
+    xdot[k++] = ev->powers.P_grav;
+    return k;
+}
+
 int gnt_rhs(gnt_model *model, double t, const double *x, const double *u, double *xdot)
 {
     gnt_evaluation ev;
@@ -361,10 +380,7 @@ int gnt_rhs(gnt_model *model, double t, const double *x, const double *u, double
         return GNT_OK;
     }
     gnt_evaluate_rolling(model, x, u, &ev);
-    xdot[0] = model->tw.v[0] * model->tw.cos[0];
-    xdot[1] = model->tw.v[0] * model->tw.sin[0];
-    for (i = 0; i < n; i++)
-        xdot[model->i_psi + i] = model->tw.w[i];
+    gnt_common_rates(model, &ev, xdot);
     /* eq. 4.82: qdot = S(q) nu; wheel spins in eq. 4.32 order (segment N first, right, left) */
     k = model->i_phi;
     for (i = n - 1; i >= 0; i--) {
@@ -373,15 +389,6 @@ int gnt_rhs(gnt_model *model, double t, const double *x, const double *u, double
         xdot[k++] = (v + b * w) * inv_r;
         xdot[k++] = (v - b * w) * inv_r;
     }
-    xdot[model->i_nu] = ev.nu_dot[0];
-    xdot[model->i_nu + 1] = ev.nu_dot[1];
-    k = model->i_energy;
-    xdot[k++] = ev.powers.P_mech;
-    xdot[k++] = ev.powers.P_regen;
-    xdot[k++] = ev.powers.P_drag;
-    xdot[k++] = ev.powers.P_roll;
-    xdot[k++] = ev.powers.P_brake;
-    xdot[k++] = ev.powers.P_grav;
     return GNT_OK;
 }
 

@@ -161,4 +161,8 @@ double gnt_potential_energy(gnt_model *model, const double *x, double extra_x, d
 /* The rolling model's evaluation into ev (model.py GNTModel.evaluate); fills the model's work arrays. */
 void gnt_evaluate_rolling(gnt_model *model, const double *x, const double *u, gnt_evaluation *ev);
 
+/* The rates both friction models share, from model->tw and ev, into xdot: the tractor's position, the
+ * headings, nu_dot and the energy integrals P_mech..P_grav. Returns the index after them (slip.c goes on). */
+int gnt_common_rates(const gnt_model *model, const gnt_evaluation *ev, double *xdot);
+
 #endif

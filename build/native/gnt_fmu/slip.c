@@ -124,28 +124,16 @@ void gnt_slip_rhs(gnt_model *model, const double *x, const double *u, double *xd
     const double *spins = x + model->i_spin;
     int i, k;
     gnt_evaluate_slip(model, x, u, 0, &ev);
-    xdot[0] = model->tw.v[0] * model->tw.cos[0];
-    xdot[1] = model->tw.v[0] * model->tw.sin[0];
-    for (i = 0; i < n; i++)
-        xdot[model->i_psi + i] = model->tw.w[i];
     k = model->i_phi;                       /* eq. 4.32 order: segment N first, right, left */
     for (i = n - 1; i >= 0; i--) {
         xdot[k++] = spins[2 * i];
         xdot[k++] = spins[2 * i + 1];
     }
-    xdot[model->i_nu] = ev.nu_dot[0];
-    xdot[model->i_nu + 1] = ev.nu_dot[1];
     for (i = 0; i < 2 * n; i++) {
         xdot[model->i_spin + i] = model->spin_dot[i];
         xdot[model->i_z + i] = model->z_dot[i];
     }
-    k = model->i_energy;
-    xdot[k++] = ev.powers.P_mech;
-    xdot[k++] = ev.powers.P_regen;
-    xdot[k++] = ev.powers.P_drag;
-    xdot[k++] = ev.powers.P_roll;
-    xdot[k++] = ev.powers.P_brake;
-    xdot[k++] = ev.powers.P_grav;
+    k = gnt_common_rates(model, &ev, xdot);
     xdot[k++] = ev.powers.P_slip;
     xdot[k++] = ev.powers.P_bristle;
 }

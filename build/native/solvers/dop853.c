@@ -1,10 +1,9 @@
 /* DOP853 (Dormand-Prince 8(5,3)) with dense output of order 7; see dop853.h. */
 #include "dop853.h"
 
-#include <float.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 /* ------------------------------------------------------------------ coefficients
@@ -79,233 +78,24 @@ static const double D[NDENSE - 3][NEXT] = {
 #define ERROR_EXPONENT (-1.0 / 8.0)   /* -1 / (error estimator order 7 + 1) */
 #define ERROR_ORDER 7
 
-enum { ST_NONE = 0, ST_READY = 1, ST_BROKEN = 2 };
-
-/* Everything but the arrays: copied and serialised as one piece. */
+/* The method's own scalars (the core's are in c.v). */
 typedef struct dop_scalars {
-    int status;              /* ST_* */
-    int stepped;             /* a step was accepted since the (re)start: t_old < t, K holds its stages */
-    int dense_valid;         /* F holds the dense output of that step */
-    double t, t_old, h_abs, h_previous;
-    double t_out;
-    double rtol, max_step, t_bound, xtol;
-    long max_rhs;
-    long nfev, n_accepted, n_rejected;
-    long event_index;
-    double event_t;
-    double ev_t_lo, ev_pending_t;
-    int ev_pending, ev_pending_index;
-    long ev_n_evals;
+    int dense_valid;         /* F holds the dense output of the last step */
+    double h_previous;       /* the signed size of the last accepted step */
 } dop_scalars;
 
 struct gnt_dop853 {
-    size_t n;
-    int m;
-    gnt_ode_rhs_fn rhs;
-    gnt_ode_event_fn event;
-    void *user;
+    gnt_ode_core c;          /* first: the driver's part (ode_common.h) */
     dop_scalars v;
-    gnt_ode_events ev;
-    /* arrays, all in block */
-    double *y, *y_old, *f, *y_new, *f_new, *ytmp, *scale, *atol, *y_out;
+    /* arrays, in the core's block */
+    double *ytmp;
+    double *f_new;           /* f(t + h, y_new): the core's scratch vector */
     double *K;               /* NEXT x n: stages of the last step (rows 13..15 once the dense output is made) */
     double *F;               /* NDENSE x n: dense output coefficients */
-    double *block;
-    size_t block_len;        /* doubles */
-    int *direction;          /* m */
-    char message[GNT_ODE_MESSAGE_SIZE];
 };
 
-int gnt_dop853_create(size_t n, int m, gnt_dop853 **out)
-{
-    gnt_dop853 *s;
-    size_t len, mm;
-    double *p;
-    if (out == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    *out = NULL;
-    if (n < 1 || m < 0 || n > ((size_t)1 << 24) || m > (1 << 20))
-        return GNT_ODE_ERR_ARGUMENT;
-    mm = (size_t)m;
-    s = (gnt_dop853 *)calloc(1, sizeof *s);
-    if (s == NULL)
-        return GNT_ODE_ERR_MEMORY;
-    len = 10 * n + NEXT * n + NDENSE * n + 3 * mm;
-    s->block = (double *)calloc(len, sizeof(double));
-    s->direction = (int *)calloc(mm > 0 ? mm : 1, sizeof(int));
-    if (s->block == NULL || s->direction == NULL) {
-        free(s->block);
-        free(s->direction);
-        free(s);
-        return GNT_ODE_ERR_MEMORY;
-    }
-    s->block_len = len;
-    s->n = n;
-    s->m = m;
-    p = s->block;
-    s->y = p; p += n;
-    s->y_old = p; p += n;
-    s->f = p; p += n;
-    s->y_new = p; p += n;
-    s->f_new = p; p += n;
-    s->ytmp = p; p += n;
-    s->scale = p; p += n;
-    s->atol = p; p += n;
-    s->y_out = p; p += n;
-    s->ev.y_try = p; p += n;
-    s->K = p; p += NEXT * n;
-    s->F = p; p += NDENSE * n;
-    s->ev.g_lo = p; p += mm;
-    s->ev.g_hi = p; p += mm;
-    s->ev.g_try = p;
-    s->ev.m = m;
-    s->ev.direction = s->direction;
-    s->v.status = ST_NONE;
-    s->v.event_index = -1;
-    s->v.event_t = NAN;
-    *out = s;
-    return GNT_ODE_OK;
-}
-
-void gnt_dop853_free(gnt_dop853 *s)
-{
-    if (s == NULL)
-        return;
-    free(s->block);
-    free(s->direction);
-    free(s);
-}
-
-const char *gnt_dop853_message(const gnt_dop853 *s)
-{
-    return s != NULL ? s->message : "solver: NULL";
-}
-
-/* The event bookkeeping lives in s->ev while running and in s->v in a serialised state. */
-static void ev_from_scalars(gnt_dop853 *s)
-{
-    s->ev.t_lo = s->v.ev_t_lo;
-    s->ev.pending = s->v.ev_pending;
-    s->ev.pending_index = s->v.ev_pending_index;
-    s->ev.pending_t = s->v.ev_pending_t;
-    s->ev.n_evals = s->v.ev_n_evals;
-    s->ev.xtol = s->v.xtol;
-}
-
-static int call_rhs(gnt_dop853 *s, double t, const double *y, double *dydt)
-{
-    ++s->v.nfev;
-    return s->rhs(s->user, t, y, dydt);
-}
-
-int gnt_dop853_init(gnt_dop853 *s, gnt_ode_rhs_fn rhs, gnt_ode_event_fn events, void *user,
-                    const gnt_ode_options *opt, double t0, const double *y0)
-{
-    size_t i;
-    int rc;
-    if (s == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    s->message[0] = '\0';
-    s->v.status = ST_NONE;
-    if (rhs == NULL || y0 == NULL || (s->m > 0 && events == NULL)) {
-        snprintf(s->message, sizeof s->message, "init: rhs, y0 and (with events) the event function are required");
-        return GNT_ODE_ERR_ARGUMENT;
-    }
-    rc = gnt_ode_check_options(opt, s->n, s->m, t0, s->message);
-    if (rc != GNT_ODE_OK)
-        return rc;
-    s->rhs = rhs;
-    s->event = events;
-    s->user = user;
-    s->v.rtol = opt->rtol < 100.0 * DBL_EPSILON ? 100.0 * DBL_EPSILON : opt->rtol;
-    s->v.max_step = opt->max_step;
-    s->v.t_bound = opt->t_bound;
-    s->v.max_rhs = opt->max_rhs;
-    s->v.xtol = opt->event_xtol;
-    for (i = 0; i < s->n; ++i)
-        s->atol[i] = opt->atol_vec != NULL ? opt->atol_vec[i] : opt->atol;
-    for (i = 0; i < (size_t)s->m; ++i)
-        s->direction[i] = opt->event_direction != NULL ? opt->event_direction[i] : 0;
-    s->ev.fn = events;
-    s->ev.xtol = opt->event_xtol;
-    s->ev.n_evals = 0;
-    s->v.nfev = s->v.n_accepted = s->v.n_rejected = 0;
-    s->v.status = ST_BROKEN;     /* until restart succeeds */
-    return gnt_dop853_restart(s, t0, y0, opt->first_step);
-}
-
-int gnt_dop853_restart(gnt_dop853 *s, double t, const double *y, double h_hint)
-{
-    size_t i, n;
-    int rc;
-    if (s == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    if (s->v.status == ST_NONE) {
-        snprintf(s->message, sizeof s->message, "restart: the solver was never initialised");
-        return GNT_ODE_ERR_STATE;
-    }
-    n = s->n;
-    s->v.status = ST_BROKEN;
-    if (y == NULL || !isfinite(t) || !(t < s->v.t_bound) || !(h_hint >= 0.0) || !isfinite(h_hint)) {
-        snprintf(s->message, sizeof s->message, "restart: need finite t < t_bound = %.17g and h_hint >= 0 "
-                 "(t = %.17g, h_hint = %g)", s->v.t_bound, t, h_hint);
-        return GNT_ODE_ERR_ARGUMENT;
-    }
-    if (!gnt_ode_all_finite(n, y)) {
-        snprintf(s->message, sizeof s->message, "restart: the state at t = %.17g is not finite", t);
-        return GNT_ODE_ERR_NONFINITE;
-    }
-    memcpy(s->y, y, n * sizeof(double));
-    memcpy(s->y_out, y, n * sizeof(double));
-    rc = call_rhs(s, t, s->y, s->f);
-    if (rc != 0) {
-        snprintf(s->message, sizeof s->message, "right-hand side failed (code %d) at the start t = %.17g", rc, t);
-        return GNT_ODE_ERR_RHS;
-    }
-    if (!gnt_ode_all_finite(n, s->f)) {
-        snprintf(s->message, sizeof s->message, "right-hand side not finite at the start t = %.17g", t);
-        return GNT_ODE_ERR_NONFINITE;
-    }
-    if (h_hint > 0.0) {
-        double h = h_hint;
-        if (h > s->v.max_step)
-            h = s->v.max_step;
-        if (h > s->v.t_bound - t)
-            h = s->v.t_bound - t;
-        s->v.h_abs = h;
-    } else {
-        rc = gnt_ode_initial_step(s->rhs, s->user, n, t, s->y, s->f, s->v.t_bound, s->v.max_step, ERROR_ORDER,
-                                  s->v.rtol, s->atol, s->scale, s->y_new, s->f_new, &s->v.h_abs, &s->v.nfev,
-                                  s->message);
-        if (rc != GNT_ODE_OK)
-            return rc;
-    }
-    s->v.t = s->v.t_old = s->v.t_out = t;
-    s->v.h_previous = 0.0;
-    s->v.stepped = 0;
-    s->v.dense_valid = 0;
-    s->v.event_index = -1;
-    s->v.event_t = NAN;
-    for (i = 0; i < n; ++i)
-        s->K[i] = s->f[i];
-    if (s->m > 0) {
-        s->ev.t_lo = t;
-        s->ev.pending = 0;
-        rc = gnt_ode_events_eval(&s->ev, s->user, t, s->y, s->ev.g_hi, s->message);
-        if (rc != GNT_ODE_OK)
-            return rc;
-        memcpy(s->ev.g_lo, s->ev.g_hi, (size_t)s->m * sizeof(double));
-    }
-    s->v.status = ST_READY;
-    s->message[0] = '\0';
-    return GNT_ODE_OK;
-}
-
-void gnt_dop853_set_max_rhs(gnt_dop853 *s, long max_rhs)
-{
-    if (s != NULL && max_rhs >= 0)
-        s->v.max_rhs = max_rhs;
-}
+#define CORE(s) ((gnt_ode_core *)(s))
+#define CORE_OF(s) ((const gnt_ode_core *)(s))
 
 /* sum_j coef[j] * K_j[i] for j < count (the order of np.dot(K[:s].T, a[:s])). */
 static double stage_sum(const double *K, size_t n, size_t i, const double *coef, int count)
@@ -321,20 +111,21 @@ static double stage_sum(const double *K, size_t n, size_t i, const double *coef,
  * Returns 0, or the rhs code (> 0 recoverable, < 0 fatal). */
 static int rk_step(gnt_dop853 *s, double t, double h)
 {
-    size_t n = s->n, i;
+    gnt_ode_core *c = &s->c;
+    size_t n = c->n, i;
     int st, rc;
     for (i = 0; i < n; ++i)
-        s->K[i] = s->f[i];
+        s->K[i] = c->f[i];
     for (st = 1; st < NST; ++st) {
         for (i = 0; i < n; ++i)
-            s->ytmp[i] = s->y[i] + stage_sum(s->K, n, i, A[st], st) * h;
-        rc = call_rhs(s, t + C[st] * h, s->ytmp, s->K + (size_t)st * n);
+            s->ytmp[i] = c->y[i] + stage_sum(s->K, n, i, A[st], st) * h;
+        rc = gnt_ode_core_rhs(c, t + C[st] * h, s->ytmp, s->K + (size_t)st * n);
         if (rc != 0)
             return rc;
     }
     for (i = 0; i < n; ++i)
-        s->y_new[i] = s->y[i] + h * stage_sum(s->K, n, i, A[NST], NST);
-    rc = call_rhs(s, t + h, s->y_new, s->f_new);
+        c->y_new[i] = c->y[i] + h * stage_sum(s->K, n, i, A[NST], NST);
+    rc = gnt_ode_core_rhs(c, t + h, c->y_new, s->f_new);
     if (rc != 0)
         return rc;
     memcpy(s->K + (size_t)NST * n, s->f_new, n * sizeof(double));
@@ -344,10 +135,11 @@ static int rk_step(gnt_dop853 *s, double t, double h)
 /* The error norm of scipy's DOP853._estimate_error_norm (Hairer's err of dop853.f). */
 static double error_norm(gnt_dop853 *s, double h)
 {
-    size_t n = s->n, i;
+    const gnt_ode_core *c = &s->c;
+    size_t n = c->n, i;
     double e5 = 0.0, e3 = 0.0, n5, n3, denom;
     for (i = 0; i < n; ++i) {
-        double sc = s->atol[i] + fmax(fabs(s->y[i]), fabs(s->y_new[i])) * s->v.rtol;
+        double sc = c->atol[i] + fmax(fabs(c->y[i]), fabs(c->y_new[i])) * c->v.rtol;
         double a5 = stage_sum(s->K, n, i, E5, NST + 1) / sc;
         double a3 = stage_sum(s->K, n, i, E3, NST + 1) / sc;
         e5 += a5 * a5;
@@ -364,48 +156,28 @@ static double error_norm(gnt_dop853 *s, double h)
 }
 
 /* One accepted step (scipy's RungeKutta._step_impl). */
-static int dop_step(gnt_dop853 *s)
+static int dop_step(gnt_ode_core *c)
 {
-    size_t n = s->n;
-    double t = s->v.t, min_step = gnt_ode_min_step(t), h_abs, h, t_new, err;
+    gnt_dop853 *s = (gnt_dop853 *)c;
+    size_t n = c->n;
+    double t = c->v.t, min_step = gnt_ode_min_step(t), h_abs = gnt_ode_core_first_h(c, min_step), h, t_new, err;
     int rejected = 0, last_nonfinite = 0;
 
-    h_abs = s->v.h_abs;
-    if (h_abs > s->v.max_step)
-        h_abs = s->v.max_step;
-    else if (h_abs < min_step)
-        h_abs = min_step;
     for (;;) {
         int rc;
-        if (h_abs < min_step) {
-            if (last_nonfinite) {
-                snprintf(s->message, sizeof s->message, "non-finite values (inf/nan) at t = %.17g: the step "
-                         "size fell to %g without curing them", t, h_abs);
-                return GNT_ODE_ERR_NONFINITE;
-            }
-            snprintf(s->message, sizeof s->message, "step size underflow at t = %.17g: h = %g is below "
-                     "10 ulp of t (%g)", t, h_abs, min_step);
-            return GNT_ODE_ERR_STEP_UNDERFLOW;
-        }
-        h = h_abs;
-        t_new = t + h;
-        if (t_new > s->v.t_bound)
-            t_new = s->v.t_bound;
-        h = t_new - t;
-        h_abs = fabs(h);
+        if (h_abs < min_step)
+            return gnt_ode_core_step_too_small(c, t, h_abs, min_step, last_nonfinite);
+        h = gnt_ode_core_cut_step(c, t, &h_abs, &t_new);
         rc = rk_step(s, t, h);
-        if (rc < 0) {
-            snprintf(s->message, sizeof s->message, "right-hand side failed (code %d) in the step from "
-                     "t = %.17g (h = %g)", rc, t, h);
-            return GNT_ODE_ERR_RHS;
-        }
+        if (rc < 0)
+            return gnt_ode_core_rhs_failed(c, rc, t, h);
         err = (rc > 0) ? NAN : error_norm(s, h);
-        if (!isfinite(err) || !gnt_ode_all_finite(n, s->y_new)) {
+        if (!isfinite(err) || !gnt_ode_all_finite(n, c->y_new)) {
             /* scipy: nan < 1 is false, max(MIN_FACTOR, nan) is MIN_FACTOR */
             h_abs *= MIN_FACTOR;
             rejected = 1;
             last_nonfinite = 1;
-            ++s->v.n_rejected;
+            ++c->v.n_rejected;
             continue;
         }
         last_nonfinite = 0;
@@ -418,45 +190,40 @@ static int dop_step(gnt_dop853 *s)
         }
         h_abs *= fmax(MIN_FACTOR, SAFETY * pow(err, ERROR_EXPONENT));
         rejected = 1;
-        ++s->v.n_rejected;
+        ++c->v.n_rejected;
     }
     s->v.h_previous = h;
-    memcpy(s->y_old, s->y, n * sizeof(double));
-    memcpy(s->y, s->y_new, n * sizeof(double));
-    memcpy(s->f, s->f_new, n * sizeof(double));
-    s->v.t_old = t;
-    s->v.t = t_new;
-    s->v.h_abs = h_abs;
-    s->v.stepped = 1;
+    memcpy(c->f, s->f_new, n * sizeof(double));
     s->v.dense_valid = 0;
-    ++s->v.n_accepted;
+    gnt_ode_core_accept(c, t_new, h_abs);
     return GNT_ODE_OK;
 }
 
 /* The dense output coefficients of the last step (scipy's DOP853._dense_output_impl): 3 more stages. */
 static int dense_prepare(gnt_dop853 *s)
 {
-    size_t n = s->n, i;
+    gnt_ode_core *c = &s->c;
+    size_t n = c->n, i;
     double h = s->v.h_previous;
     int st, r, rc;
     if (s->v.dense_valid)
         return GNT_ODE_OK;
     for (st = NST + 1; st < NEXT; ++st) {
         for (i = 0; i < n; ++i)
-            s->ytmp[i] = s->y_old[i] + stage_sum(s->K, n, i, A[st], st) * h;
-        rc = call_rhs(s, s->v.t_old + C[st] * h, s->ytmp, s->K + (size_t)st * n);
+            s->ytmp[i] = c->y_old[i] + stage_sum(s->K, n, i, A[st], st) * h;
+        rc = gnt_ode_core_rhs(c, c->v.t_old + C[st] * h, s->ytmp, s->K + (size_t)st * n);
         if (rc != 0 || !gnt_ode_all_finite(n, s->K + (size_t)st * n)) {
-            s->v.status = ST_BROKEN;
-            snprintf(s->message, sizeof s->message, "right-hand side %s (code %d) in the dense output of the "
-                     "step [%.17g, %.17g]", rc != 0 ? "failed" : "not finite", rc, s->v.t_old, s->v.t);
+            c->v.status = GNT_ODE_SOLVER_BROKEN;
+            snprintf(c->message, sizeof c->message, "right-hand side %s (code %d) in the dense output of the "
+                     "step [%.17g, %.17g]", rc != 0 ? "failed" : "not finite", rc, c->v.t_old, c->v.t);
             return rc != 0 ? GNT_ODE_ERR_RHS : GNT_ODE_ERR_NONFINITE;
         }
     }
     for (i = 0; i < n; ++i) {
-        double f_old = s->K[i], dy = s->y[i] - s->y_old[i];
+        double f_old = s->K[i], dy = c->y[i] - c->y_old[i];
         s->F[i] = dy;
         s->F[n + i] = h * f_old - dy;
-        s->F[2 * n + i] = 2.0 * dy - h * (s->f[i] + f_old);
+        s->F[2 * n + i] = 2.0 * dy - h * (c->f[i] + f_old);
         for (r = 0; r < NDENSE - 3; ++r)
             s->F[(size_t)(3 + r) * n + i] = h * stage_sum(s->K, n, i, D[r], NEXT);
     }
@@ -464,26 +231,17 @@ static int dense_prepare(gnt_dop853 *s)
     return GNT_ODE_OK;
 }
 
-/* The interpolant at t (scipy's Dop853DenseOutput; at the step end the step's own y). */
-static int interp(void *solver, double t, double *y)
+/* The interpolant at t inside the last step (scipy's Dop853DenseOutput). */
+static int dense(gnt_ode_core *c, double t, double *y)
 {
-    gnt_dop853 *s = (gnt_dop853 *)solver;
-    size_t n = s->n, i;
+    gnt_dop853 *s = (gnt_dop853 *)c;
+    size_t n = c->n, i;
     double x, one_minus;
     int k, rc;
-    if (t == s->v.t) {
-        memcpy(y, s->y, n * sizeof(double));
-        return GNT_ODE_OK;
-    }
-    if (!s->v.stepped || !(t >= s->v.t_old && t <= s->v.t)) {
-        snprintf(s->message, sizeof s->message, "interpolation at t = %.17g outside the last step [%.17g, %.17g]",
-                 t, s->v.t_old, s->v.t);
-        return GNT_ODE_ERR_ARGUMENT;
-    }
     rc = dense_prepare(s);
     if (rc != GNT_ODE_OK)
         return rc;
-    x = (t - s->v.t_old) / (s->v.t - s->v.t_old);
+    x = (t - c->v.t_old) / (c->v.t - c->v.t_old);
     one_minus = 1.0 - x;
     for (i = 0; i < n; ++i) {
         double acc = 0.0;
@@ -491,234 +249,103 @@ static int interp(void *solver, double t, double *y)
             acc += s->F[(size_t)(NDENSE - 1 - k) * n + i];
             acc *= (k % 2 == 0) ? x : one_minus;
         }
-        y[i] = acc + s->y_old[i];
+        y[i] = acc + c->y_old[i];
     }
     return GNT_ODE_OK;
+}
+
+static void restarted(gnt_ode_core *c)
+{
+    gnt_dop853 *s = (gnt_dop853 *)c;
+    s->v.h_previous = 0.0;
+    s->v.dense_valid = 0;
+    memcpy(s->K, c->f, c->n * sizeof(double));
+}
+
+static const gnt_ode_method DOP853 = {
+    .name = "DOP853", .magic = 0x44503835u /* "DP85" */, .version = 2u,
+    .size = sizeof(gnt_dop853), .max_n = (size_t)1 << 24,
+    .n_vectors = 1 + NEXT + NDENSE,              /* ytmp, K, F */
+    .scalars_offset = offsetof(gnt_dop853, v), .scalars_size = sizeof(dop_scalars),
+    .error_order = ERROR_ORDER, .restarted = restarted, .step = dop_step, .dense = dense};
+
+/* ------------------------------------------------------------------ the public calls: the driver's */
+
+int gnt_dop853_create(size_t n, int m, gnt_dop853 **out)
+{
+    gnt_ode_core *c = NULL;
+    gnt_dop853 *s;
+    int rc;
+    if (out == NULL)
+        return GNT_ODE_ERR_ARGUMENT;
+    rc = gnt_ode_core_create(&DOP853, n, m, &c);
+    *out = s = (gnt_dop853 *)c;
+    if (rc != GNT_ODE_OK)
+        return rc;
+    s->f_new = c->work;
+    s->ytmp = c->own;
+    s->K = s->ytmp + n;
+    s->F = s->K + NEXT * n;
+    return GNT_ODE_OK;
+}
+
+void gnt_dop853_free(gnt_dop853 *s)
+{
+    gnt_ode_core_free(CORE(s));
+}
+
+const char *gnt_dop853_message(const gnt_dop853 *s)
+{
+    return gnt_ode_core_message(CORE_OF(s));
+}
+
+int gnt_dop853_init(gnt_dop853 *s, gnt_ode_rhs_fn rhs, gnt_ode_event_fn events, void *user,
+                    const gnt_ode_options *opt, double t0, const double *y0)
+{
+    return gnt_ode_core_init(CORE(s), rhs, NULL, events, user, opt, t0, y0);
+}
+
+int gnt_dop853_restart(gnt_dop853 *s, double t, const double *y, double h_hint)
+{
+    return gnt_ode_core_restart(CORE(s), t, y, h_hint);
+}
+
+void gnt_dop853_set_max_rhs(gnt_dop853 *s, long max_rhs)
+{
+    gnt_ode_core_set_max_rhs(CORE(s), max_rhs);
 }
 
 int gnt_dop853_interpolate(gnt_dop853 *s, double t, double *y)
 {
-    if (s == NULL || y == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    if (s->v.status != ST_READY) {
-        snprintf(s->message, sizeof s->message, "interpolate: the solver needs a (re)start");
-        return GNT_ODE_ERR_STATE;
-    }
-    return interp(s, t, y);
+    return gnt_ode_core_interpolate(CORE(s), t, y);
 }
 
 int gnt_dop853_advance(gnt_dop853 *s, double t_target, double *y_out)
 {
-    long n_start;
-    int rc;
-    if (s == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    if (s->v.status != ST_READY) {
-        snprintf(s->message, sizeof s->message, "advance: the solver needs a (re)start%s",
-                 s->v.status == ST_BROKEN ? " after a failure" : "");
-        return GNT_ODE_ERR_STATE;
-    }
-    if (!(t_target >= s->v.t_out) || !(t_target <= s->v.t_bound)) {
-        snprintf(s->message, sizeof s->message, "advance: the target %.17g must be in [t_out, t_bound] = "
-                 "[%.17g, %.17g]", t_target, s->v.t_out, s->v.t_bound);
-        return GNT_ODE_ERR_ARGUMENT;
-    }
-    n_start = s->v.nfev;
-    for (;;) {
-        if (s->m > 0 && s->ev.pending) {
-            if (s->ev.pending_t <= t_target) {
-                double t_event = s->ev.pending_t;
-                s->v.event_index = s->ev.pending_index;
-                rc = gnt_ode_events_consume(&s->ev, s->user, interp, s, s->v.t, s->y_out, s->message);
-                if (rc != GNT_ODE_OK) {
-                    s->v.status = ST_BROKEN;
-                    return rc;
-                }
-                s->v.t_out = t_event;
-                s->v.event_t = t_event;
-                if (y_out != NULL)
-                    memcpy(y_out, s->y_out, s->n * sizeof(double));
-                return GNT_ODE_EVENT;
-            }
-            break;
-        }
-        if (s->v.t >= t_target)
-            break;
-        if (s->v.max_rhs > 0 && s->v.nfev - n_start > s->v.max_rhs) {
-            snprintf(s->message, sizeof s->message, "too much work: more than %ld right-hand-side evaluations "
-                     "on the way from t = %.17g to %.17g (reached t = %.17g)", s->v.max_rhs, s->v.t_out, t_target,
-                     s->v.t);
-            return GNT_ODE_ERR_TOO_MUCH_WORK;
-        }
-        rc = dop_step(s);
-        if (rc != GNT_ODE_OK) {
-            s->v.status = ST_BROKEN;
-            return rc;
-        }
-        if (s->m > 0) {
-            double *tmp = s->ev.g_lo;
-            s->ev.g_lo = s->ev.g_hi;
-            s->ev.g_hi = tmp;
-            s->ev.t_lo = s->v.t_old;
-            rc = gnt_ode_events_eval(&s->ev, s->user, s->v.t, s->y, s->ev.g_hi, s->message);
-            if (rc == GNT_ODE_OK)
-                rc = gnt_ode_events_scan(&s->ev, s->user, s->v.t, interp, s, s->message);
-            if (rc != GNT_ODE_OK) {
-                s->v.status = ST_BROKEN;
-                return rc;
-            }
-        }
-    }
-    rc = interp(s, t_target, s->y_out);
-    if (rc != GNT_ODE_OK) {
-        s->v.status = ST_BROKEN;
-        return rc;
-    }
-    s->v.t_out = t_target;
-    if (y_out != NULL)
-        memcpy(y_out, s->y_out, s->n * sizeof(double));
-    return GNT_ODE_OK;
+    return gnt_ode_core_advance(CORE(s), t_target, y_out);
 }
 
 double gnt_dop853_output(const gnt_dop853 *s, double *y)
 {
-    if (s == NULL)
-        return NAN;
-    if (y != NULL)
-        memcpy(y, s->y_out, s->n * sizeof(double));
-    return s->v.t_out;
+    return gnt_ode_core_output(CORE_OF(s), y);
 }
 
 void gnt_dop853_info(const gnt_dop853 *s, gnt_ode_info *info)
 {
-    if (s == NULL || info == NULL)
-        return;
-    memset(info, 0, sizeof *info);
-    info->t_out = s->v.t_out;
-    info->t_step = s->v.t;
-    info->t_old = s->v.t_old;
-    info->h_next = s->v.h_abs;
-    info->h_last = s->v.stepped ? s->v.t - s->v.t_old : 0.0;
-    info->event_t = s->v.event_t;
-    info->event_index = s->v.event_index;
-    info->n_rhs = s->v.nfev;
-    info->n_accepted = s->v.n_accepted;
-    info->n_rejected = s->v.n_rejected;
-    info->n_event_evals = s->ev.n_evals;
-    info->pending_event = s->m > 0 ? s->ev.pending : 0;
-}
-
-/* ------------------------------------------------------------------ state copies */
-
-/* The g arrays are swapped by pointer while stepping: record which is which. */
-static int g_swapped(const gnt_dop853 *s)
-{
-    return s->m > 0 && s->ev.g_lo != s->block + 10 * s->n + (NEXT + NDENSE) * s->n;
-}
-
-static void g_restore_layout(gnt_dop853 *s, int swapped)
-{
-    double *base = s->block + 10 * s->n + (NEXT + NDENSE) * s->n;
-    size_t mm = (size_t)s->m;
-    s->ev.g_lo = swapped ? base + mm : base;
-    s->ev.g_hi = swapped ? base : base + mm;
+    gnt_ode_core_info(CORE_OF(s), info);
 }
 
 int gnt_dop853_copy(gnt_dop853 *dst, const gnt_dop853 *src)
 {
-    if (dst == NULL || src == NULL || dst->n != src->n || dst->m != src->m)
-        return GNT_ODE_ERR_ARGUMENT;
-    if (dst == src)
-        return GNT_ODE_OK;
-    memcpy(dst->block, src->block, src->block_len * sizeof(double));
-    memcpy(dst->direction, src->direction, (size_t)(src->m > 0 ? src->m : 1) * sizeof(int));
-    dst->v = src->v;
-    dst->ev.t_lo = src->ev.t_lo;
-    dst->ev.pending = src->ev.pending;
-    dst->ev.pending_index = src->ev.pending_index;
-    dst->ev.pending_t = src->ev.pending_t;
-    dst->ev.n_evals = src->ev.n_evals;
-    dst->ev.xtol = src->ev.xtol;
-    g_restore_layout(dst, g_swapped(src));
-    if (dst->rhs == NULL) {
-        dst->rhs = src->rhs;     /* an uninitialised destination takes the source's callbacks */
-        dst->event = src->event;
-        dst->user = src->user;
-        dst->ev.fn = src->ev.fn;
-    }
-    memcpy(dst->message, src->message, sizeof dst->message);
-    return GNT_ODE_OK;
+    return gnt_ode_core_copy(CORE(dst), CORE_OF(src));
 }
-
-#define DOP_MAGIC 0x44503835u   /* "DP85" */
-#define DOP_VERSION 1u
 
 int gnt_dop853_serialize(const gnt_dop853 *s, void *buf, size_t size, size_t *needed)
 {
-    gnt_ode_writer w;
-    unsigned header[4];
-    dop_scalars v;
-    int swapped;
-    if (s == NULL || needed == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    w.p = (unsigned char *)buf;
-    w.size = size;
-    w.pos = 0;
-    header[0] = DOP_MAGIC;
-    header[1] = DOP_VERSION;
-    header[2] = (unsigned)s->n;
-    header[3] = (unsigned)s->m;
-    v = s->v;
-    v.ev_t_lo = s->ev.t_lo;
-    v.ev_pending = s->ev.pending;
-    v.ev_pending_index = s->ev.pending_index;
-    v.ev_pending_t = s->ev.pending_t;
-    v.ev_n_evals = s->ev.n_evals;
-    swapped = g_swapped(s);
-    gnt_ode_put(&w, header, sizeof header);
-    gnt_ode_put(&w, &v, sizeof v);
-    gnt_ode_put(&w, &swapped, sizeof swapped);
-    gnt_ode_put(&w, s->block, s->block_len * sizeof(double));
-    gnt_ode_put(&w, s->direction, (size_t)s->m * sizeof(int));
-    *needed = w.pos;
-    if (buf != NULL && size < w.pos)
-        return GNT_ODE_ERR_ARGUMENT;
-    return GNT_ODE_OK;
+    return gnt_ode_core_serialize(CORE_OF(s), buf, size, needed);
 }
 
 int gnt_dop853_deserialize(gnt_dop853 *s, const void *buf, size_t size)
 {
-    gnt_ode_reader r;
-    unsigned header[4];
-    dop_scalars v;
-    int swapped = 0;
-    if (s == NULL || buf == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    r.p = (const unsigned char *)buf;
-    r.size = size;
-    r.pos = 0;
-    r.short_read = 0;
-    gnt_ode_get(&r, header, sizeof header);
-    if (r.short_read || header[0] != DOP_MAGIC || header[1] != DOP_VERSION || header[2] != (unsigned)s->n ||
-        header[3] != (unsigned)s->m) {
-        snprintf(s->message, sizeof s->message, "deserialize: not a DOP853 state of n = %zu, m = %d", s->n, s->m);
-        return GNT_ODE_ERR_ARGUMENT;
-    }
-    gnt_ode_get(&r, &v, sizeof v);
-    gnt_ode_get(&r, &swapped, sizeof swapped);
-    if (r.short_read || r.pos + s->block_len * sizeof(double) + (size_t)s->m * sizeof(int) != size) {
-        snprintf(s->message, sizeof s->message, "deserialize: %zu bytes, not the size of a DOP853 state", size);
-        return GNT_ODE_ERR_ARGUMENT;
-    }
-    if (s->rhs == NULL) {
-        snprintf(s->message, sizeof s->message, "deserialize: initialise the solver (callbacks) first");
-        return GNT_ODE_ERR_STATE;
-    }
-    gnt_ode_get(&r, s->block, s->block_len * sizeof(double));
-    gnt_ode_get(&r, s->direction, (size_t)s->m * sizeof(int));
-    s->v = v;
-    ev_from_scalars(s);
-    g_restore_layout(s, swapped);
-    s->message[0] = '\0';
-    return GNT_ODE_OK;
+    return gnt_ode_core_deserialize(CORE(s), buf, size);
 }

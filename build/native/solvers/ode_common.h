@@ -1,5 +1,7 @@
 /* Shared pieces of the embedded ODE solvers (dop853.c, rodas5p.c): status codes, callback types,
- * options, the RMS norm, the initial-step heuristic and the event (root) finder on a dense output.
+ * options, the RMS norm, the initial-step heuristic, the event (root) finder on a dense output, and the
+ * driver both one-step methods run in (gnt_ode_core: init, restart, the advance loop with its events
+ * and work limit, interpolation, copies and serialisation); a method file keeps only its method.
  *
  * C99, libc and libm only, no global mutable state: every solver keeps all its state in its own
  * struct, so two instances may run in two threads at once. Every failure is returned as a status
@@ -145,6 +147,106 @@ int gnt_ode_all_finite(size_t n, const double *x);
 
 /* Status code -> short name ("GNT_ODE_OK", ...). */
 const char *gnt_ode_status_name(int status);
+
+/* ------------------------------------------------------------------ the driver shared by the methods
+ *
+ * A solver struct (struct gnt_dop853, struct gnt_rodas5p) begins with a gnt_ode_core, so a pointer to
+ * the one is a pointer to the other; its gnt_ode_method says what is the method's own: its work arrays
+ * and scalars (kept in the same block and copied and serialised with the core's), one accepted step and
+ * the dense output of the last step. The public gnt_<method>_* calls are the gnt_ode_core_* below. */
+
+enum { GNT_ODE_SOLVER_NONE = 0, GNT_ODE_SOLVER_READY = 1, GNT_ODE_SOLVER_BROKEN = 2 };
+
+/* The core's scalars: copied and serialised as one piece (with the method's). */
+typedef struct gnt_ode_scalars {
+    int status;              /* GNT_ODE_SOLVER_* */
+    int stepped;             /* a step was accepted since the (re)start: t_old < t */
+    double t, t_old, h_abs;  /* the last accepted step [t_old, t] and the step size to try next */
+    double t_out;
+    double rtol, max_step, t_bound, xtol;
+    long max_rhs;
+    long nfev, n_accepted, n_rejected;
+    long event_index;
+    double event_t;
+    double ev_t_lo, ev_pending_t;   /* the event bookkeeping of ev, in a serialised state */
+    int ev_pending, ev_pending_index;
+    long ev_n_evals;
+} gnt_ode_scalars;
+
+typedef struct gnt_ode_core gnt_ode_core;
+
+typedef struct gnt_ode_method {
+    const char *name;        /* in messages ("DOP853") */
+    unsigned magic, version; /* of a serialised state */
+    size_t size;             /* of the solver struct (a gnt_ode_core first) */
+    size_t max_n;            /* the largest n allowed */
+    size_t n_vectors, n_matrices, ints_per_n;  /* the method's arrays: n_vectors n + n_matrices n^2
+                                                * doubles (core->own), ints_per_n n ints (core->own_ints) */
+    size_t scalars_offset, scalars_size;       /* the method's scalars in the solver struct */
+    int error_order;         /* of the error estimate (for the initial-step heuristic) */
+    /* at init, after the options are checked and the core's taken, before the start (may be NULL) */
+    void (*configure)(gnt_ode_core *c, const gnt_ode_options *opt);
+    /* a (re)start has set t, y, f and the step size to try */
+    void (*restarted)(gnt_ode_core *c);
+    /* one accepted step from (v.t, y): ends with gnt_ode_core_accept; a status code */
+    int (*step)(gnt_ode_core *c);
+    /* the dense output of the last accepted step at t in [t_old, t) (the step end is the core's y) */
+    int (*dense)(gnt_ode_core *c, double t, double *y);
+} gnt_ode_method;
+
+struct gnt_ode_core {
+    const gnt_ode_method *method;
+    size_t n;
+    int m;
+    gnt_ode_rhs_fn rhs;
+    gnt_ode_jac_fn jac;      /* rodas5p (NULL: differences); dop853 has none */
+    void *user;
+    gnt_ode_scalars v;
+    gnt_ode_events ev;       /* ev.fn: the event function */
+    /* arrays, all in block: the state at v.t and at v.t_old, f(v.t, y), the end of the step being tried,
+     * n scratch (the initial step's; the method may use it between steps), the error scale, the
+     * absolute tolerances, the last output; then the method's doubles (own), then the events' g arrays */
+    double *y, *y_old, *f, *y_new, *work, *scale, *atol, *y_out;
+    double *own;
+    double *block;
+    size_t block_len;        /* doubles */
+    size_t g_offset;         /* where g_lo / g_hi start in block */
+    int *ints;               /* the event directions (max(m, 1)), then the method's ints (own_ints) */
+    int *own_ints;
+    size_t n_ints;
+    char message[GNT_ODE_MESSAGE_SIZE];
+};
+
+/* The public calls of a method: gnt_<method>_create(n, m, out) is gnt_ode_core_create(&METHOD, ...) and
+ * so on; each takes the solver as its core (NULL is refused as the public calls say). */
+int gnt_ode_core_create(const gnt_ode_method *method, size_t n, int m, gnt_ode_core **out);
+void gnt_ode_core_free(gnt_ode_core *c);
+const char *gnt_ode_core_message(const gnt_ode_core *c);
+int gnt_ode_core_init(gnt_ode_core *c, gnt_ode_rhs_fn rhs, gnt_ode_jac_fn jac, gnt_ode_event_fn events,
+                      void *user, const gnt_ode_options *opt, double t0, const double *y0);
+int gnt_ode_core_restart(gnt_ode_core *c, double t, const double *y, double h_hint);
+void gnt_ode_core_set_max_rhs(gnt_ode_core *c, long max_rhs);
+int gnt_ode_core_advance(gnt_ode_core *c, double t_target, double *y_out);
+int gnt_ode_core_interpolate(gnt_ode_core *c, double t, double *y);
+double gnt_ode_core_output(const gnt_ode_core *c, double *y);
+void gnt_ode_core_info(const gnt_ode_core *c, gnt_ode_info *info);
+int gnt_ode_core_copy(gnt_ode_core *dst, const gnt_ode_core *src);
+int gnt_ode_core_serialize(const gnt_ode_core *c, void *buf, size_t size, size_t *needed);
+int gnt_ode_core_deserialize(gnt_ode_core *c, const void *buf, size_t size);
+
+/* For the methods' steps. f(t, y) into dydt, counted in v.nfev (the rhs's code). */
+int gnt_ode_core_rhs(gnt_ode_core *c, double t, const double *y, double *dydt);
+/* The first step size a step tries: v.h_abs limited to max_step, raised to min_step. */
+double gnt_ode_core_first_h(const gnt_ode_core *c, double min_step);
+/* The step from t of size *h_abs cut at t_bound: its end in *t_new, *h_abs = |h|; returns h. */
+double gnt_ode_core_cut_step(const gnt_ode_core *c, double t, double *h_abs, double *t_new);
+/* A step size below min_step: GNT_ODE_ERR_NONFINITE if non-finite values drove it there, else
+ * GNT_ODE_ERR_STEP_UNDERFLOW, with the message. */
+int gnt_ode_core_step_too_small(gnt_ode_core *c, double t, double h_abs, double min_step, int last_nonfinite);
+/* The right-hand side failed (code rc < 0) in the step (t, h): GNT_ODE_ERR_RHS with the message. */
+int gnt_ode_core_rhs_failed(gnt_ode_core *c, int rc, double t, double h);
+/* Accept the step to (t_new, y_new): y_old, y, t_old, t, the step count; h_next is tried next. */
+void gnt_ode_core_accept(gnt_ode_core *c, double t_new, double h_next);
 
 #ifdef __cplusplus
 }

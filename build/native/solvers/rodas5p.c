@@ -3,8 +3,8 @@
 
 #include <float.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 #define NS 8                 /* stages */
@@ -58,50 +58,32 @@ static const double HH[NW][NS] = {
 #define NONFINITE_FACTOR 0.2 /* a step with non-finite values is cut to this fraction */
 
 
-enum { ST_NONE = 0, ST_READY = 1, ST_BROKEN = 2 };
-
+/* The method's own scalars (the core's are in c.v). */
 typedef struct rodas_scalars {
-    int status;
-    int stepped;             /* a step was accepted since the (re)start */
     int f_valid;             /* f holds f(t, y) */
     int jac_valid;           /* J (and dT) hold the Jacobian at (t, y) */
     int autonomous;
     int dense_control;       /* include the dense output's error estimate */
-    double t, t_old, h_abs;
     double h_acc, err_acc;   /* Gustafsson: the last accepted step and its error */
     long n_acc_since_start;
-    double t_out;
-    double rtol, max_step, t_bound, xtol;
-    long max_rhs;
-    long nfev, n_accepted, n_rejected, n_jac, n_lu;
-    long event_index;
-    double event_t;
-    double ev_t_lo, ev_pending_t;
-    int ev_pending, ev_pending_index;
-    long ev_n_evals;
+    long n_jac, n_lu;
 } rodas_scalars;
 
 struct gnt_rodas5p {
-    size_t n;
-    int m;
-    gnt_ode_rhs_fn rhs;
-    gnt_ode_jac_fn jac;
-    gnt_ode_event_fn event;
-    void *user;
+    gnt_ode_core c;          /* first: the driver's part (ode_common.h) */
     rodas_scalars v;
-    gnt_ode_events ev;
-    double *y, *y_old, *f, *y_new, *U, *du, *r, *scale, *atol, *y_out, *dT, *ytmp;
+    /* arrays, in the core's block */
+    double *U, *r, *dT, *ytmp;
+    double *du;              /* the core's scratch vector */
     double *K;               /* NS x n stages */
     double *W;               /* NW x n dense output */
     double *J;               /* n x n Jacobian (row-major) */
     double *E;               /* n x n iteration matrix, LU in place */
-    double *block;
-    size_t block_len;
-    size_t g_offset;         /* where g_lo / g_hi start in block */
     int *piv;                /* n */
-    int *direction;          /* m */
-    char message[GNT_ODE_MESSAGE_SIZE];
 };
+
+#define CORE(s) ((gnt_ode_core *)(s))
+#define CORE_OF(s) ((const gnt_ode_core *)(s))
 
 void gnt_rodas5p_coefficients(double *gamma, double *c, double *d, double *a, double *C, double *H)
 {
@@ -124,199 +106,6 @@ void gnt_rodas5p_coefficients(double *gamma, double *c, double *d, double *a, do
         for (i = 0; i < NW; ++i)
             for (j = 0; j < NS; ++j)
                 H[i * NS + j] = HH[i][j];
-}
-
-int gnt_rodas5p_create(size_t n, int m, gnt_rodas5p **out)
-{
-    gnt_rodas5p *s;
-    size_t len, mm;
-    double *p;
-    if (out == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    *out = NULL;
-    if (n < 1 || n > 4096 || m < 0 || m > (1 << 20))
-        return GNT_ODE_ERR_ARGUMENT;
-    mm = (size_t)m;
-    s = (gnt_rodas5p *)calloc(1, sizeof *s);
-    if (s == NULL)
-        return GNT_ODE_ERR_MEMORY;
-    len = 13 * n + NS * n + NW * n + 2 * n * n + 3 * mm;
-    s->block = (double *)calloc(len, sizeof(double));
-    s->piv = (int *)calloc(n, sizeof(int));
-    s->direction = (int *)calloc(mm > 0 ? mm : 1, sizeof(int));
-    if (s->block == NULL || s->piv == NULL || s->direction == NULL) {
-        free(s->block);
-        free(s->piv);
-        free(s->direction);
-        free(s);
-        return GNT_ODE_ERR_MEMORY;
-    }
-    s->block_len = len;
-    s->n = n;
-    s->m = m;
-    p = s->block;
-    s->y = p; p += n;
-    s->y_old = p; p += n;
-    s->f = p; p += n;
-    s->y_new = p; p += n;
-    s->U = p; p += n;
-    s->du = p; p += n;
-    s->r = p; p += n;
-    s->scale = p; p += n;
-    s->atol = p; p += n;
-    s->y_out = p; p += n;
-    s->dT = p; p += n;
-    s->ytmp = p; p += n;
-    s->ev.y_try = p; p += n;
-    s->K = p; p += NS * n;
-    s->W = p; p += NW * n;
-    s->J = p; p += n * n;
-    s->E = p; p += n * n;
-    s->g_offset = (size_t)(p - s->block);
-    s->ev.g_lo = p; p += mm;
-    s->ev.g_hi = p; p += mm;
-    s->ev.g_try = p;
-    s->ev.m = m;
-    s->ev.direction = s->direction;
-    s->v.status = ST_NONE;
-    s->v.event_index = -1;
-    s->v.event_t = NAN;
-    *out = s;
-    return GNT_ODE_OK;
-}
-
-void gnt_rodas5p_free(gnt_rodas5p *s)
-{
-    if (s == NULL)
-        return;
-    free(s->block);
-    free(s->piv);
-    free(s->direction);
-    free(s);
-}
-
-const char *gnt_rodas5p_message(const gnt_rodas5p *s)
-{
-    return s != NULL ? s->message : "solver: NULL";
-}
-
-static int call_rhs(gnt_rodas5p *s, double t, const double *y, double *dydt)
-{
-    ++s->v.nfev;
-    return s->rhs(s->user, t, y, dydt);
-}
-
-int gnt_rodas5p_init(gnt_rodas5p *s, gnt_ode_rhs_fn rhs, gnt_ode_jac_fn jac, gnt_ode_event_fn events,
-                     void *user, const gnt_ode_options *opt, double t0, const double *y0)
-{
-    size_t i;
-    int rc;
-    if (s == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    s->message[0] = '\0';
-    s->v.status = ST_NONE;
-    if (rhs == NULL || y0 == NULL || (s->m > 0 && events == NULL)) {
-        snprintf(s->message, sizeof s->message, "init: rhs, y0 and (with events) the event function are required");
-        return GNT_ODE_ERR_ARGUMENT;
-    }
-    rc = gnt_ode_check_options(opt, s->n, s->m, t0, s->message);
-    if (rc != GNT_ODE_OK)
-        return rc;
-    s->rhs = rhs;
-    s->jac = jac;
-    s->event = events;
-    s->user = user;
-    s->v.rtol = opt->rtol < 100.0 * DBL_EPSILON ? 100.0 * DBL_EPSILON : opt->rtol;
-    s->v.max_step = opt->max_step;
-    s->v.t_bound = opt->t_bound;
-    s->v.max_rhs = opt->max_rhs;
-    s->v.xtol = opt->event_xtol;
-    s->v.autonomous = opt->autonomous != 0;
-    s->v.dense_control = opt->dense_unchecked == 0;
-    for (i = 0; i < s->n; ++i)
-        s->atol[i] = opt->atol_vec != NULL ? opt->atol_vec[i] : opt->atol;
-    for (i = 0; i < (size_t)s->m; ++i)
-        s->direction[i] = opt->event_direction != NULL ? opt->event_direction[i] : 0;
-    s->ev.fn = events;
-    s->ev.xtol = opt->event_xtol;
-    s->ev.n_evals = 0;
-    s->v.nfev = s->v.n_accepted = s->v.n_rejected = s->v.n_jac = s->v.n_lu = 0;
-    s->v.status = ST_BROKEN;
-    return gnt_rodas5p_restart(s, t0, y0, opt->first_step);
-}
-
-int gnt_rodas5p_restart(gnt_rodas5p *s, double t, const double *y, double h_hint)
-{
-    size_t n;
-    int rc;
-    if (s == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    if (s->v.status == ST_NONE) {
-        snprintf(s->message, sizeof s->message, "restart: the solver was never initialised");
-        return GNT_ODE_ERR_STATE;
-    }
-    n = s->n;
-    s->v.status = ST_BROKEN;
-    if (y == NULL || !isfinite(t) || !(t < s->v.t_bound) || !(h_hint >= 0.0) || !isfinite(h_hint)) {
-        snprintf(s->message, sizeof s->message, "restart: need finite t < t_bound = %.17g and h_hint >= 0 "
-                 "(t = %.17g, h_hint = %g)", s->v.t_bound, t, h_hint);
-        return GNT_ODE_ERR_ARGUMENT;
-    }
-    if (!gnt_ode_all_finite(n, y)) {
-        snprintf(s->message, sizeof s->message, "restart: the state at t = %.17g is not finite", t);
-        return GNT_ODE_ERR_NONFINITE;
-    }
-    memcpy(s->y, y, n * sizeof(double));
-    memcpy(s->y_out, y, n * sizeof(double));
-    rc = call_rhs(s, t, s->y, s->f);
-    if (rc != 0) {
-        snprintf(s->message, sizeof s->message, "right-hand side failed (code %d) at the start t = %.17g", rc, t);
-        return GNT_ODE_ERR_RHS;
-    }
-    if (!gnt_ode_all_finite(n, s->f)) {
-        snprintf(s->message, sizeof s->message, "right-hand side not finite at the start t = %.17g", t);
-        return GNT_ODE_ERR_NONFINITE;
-    }
-    s->v.f_valid = 1;
-    s->v.jac_valid = 0;
-    if (h_hint > 0.0) {
-        double h = h_hint;
-        if (h > s->v.max_step)
-            h = s->v.max_step;
-        if (h > s->v.t_bound - t)
-            h = s->v.t_bound - t;
-        s->v.h_abs = h;
-    } else {
-        rc = gnt_ode_initial_step(s->rhs, s->user, n, t, s->y, s->f, s->v.t_bound, s->v.max_step, ERROR_ORDER,
-                                  s->v.rtol, s->atol, s->scale, s->y_new, s->du, &s->v.h_abs, &s->v.nfev,
-                                  s->message);
-        if (rc != GNT_ODE_OK)
-            return rc;
-    }
-    s->v.t = s->v.t_old = s->v.t_out = t;
-    s->v.stepped = 0;
-    s->v.n_acc_since_start = 0;
-    s->v.h_acc = 0.0;
-    s->v.err_acc = 1e-2;
-    s->v.event_index = -1;
-    s->v.event_t = NAN;
-    if (s->m > 0) {
-        s->ev.t_lo = t;
-        s->ev.pending = 0;
-        rc = gnt_ode_events_eval(&s->ev, s->user, t, s->y, s->ev.g_hi, s->message);
-        if (rc != GNT_ODE_OK)
-            return rc;
-        memcpy(s->ev.g_lo, s->ev.g_hi, (size_t)s->m * sizeof(double));
-    }
-    s->v.status = ST_READY;
-    s->message[0] = '\0';
-    return GNT_ODE_OK;
-}
-
-void gnt_rodas5p_set_max_rhs(gnt_rodas5p *s, long max_rhs)
-{
-    if (s != NULL && max_rhs >= 0)
-        s->v.max_rhs = max_rhs;
 }
 
 /* ------------------------------------------------------------------ linear algebra */
@@ -387,7 +176,7 @@ static void lu_solve(size_t n, const double *lu, const int *piv, double *b)
  * model, at a time it cannot go past). Returns 0 and the signed increment actually used, or the code. */
 static int probe(gnt_rodas5p *s, long j, double base, double *delta_out)
 {
-    size_t n = s->n;
+    size_t n = s->c.n;
     double delta = sqrt(DBL_EPSILON * fmax(1e-5, fabs(base)));
     int rc = 0, side;
     for (side = 0; side < 2; ++side) {
@@ -395,10 +184,10 @@ static int probe(gnt_rodas5p *s, long j, double base, double *delta_out)
         double used = moved - base;
         if (j >= 0) {
             s->ytmp[j] = moved;
-            rc = call_rhs(s, s->v.t, s->ytmp, s->du);
+            rc = gnt_ode_core_rhs(&s->c, s->c.v.t, s->ytmp, s->du);
             s->ytmp[j] = base;
         } else {
-            rc = call_rhs(s, moved, s->y, s->du);
+            rc = gnt_ode_core_rhs(&s->c, moved, s->c.y, s->du);
         }
         if (rc < 0)
             return rc;
@@ -414,31 +203,31 @@ static int probe(gnt_rodas5p *s, long j, double base, double *delta_out)
  * dT = df/dt (a difference, or 0 if autonomous). */
 static int jacobian(gnt_rodas5p *s)
 {
-    size_t n = s->n, i, j;
-    double t = s->v.t, delta;
+    size_t n = s->c.n, i, j;
+    double t = s->c.v.t, delta;
     int rc;
     ++s->v.n_jac;
-    if (s->jac != NULL) {
-        rc = s->jac(s->user, t, s->y, s->J);
+    if (s->c.jac != NULL) {
+        rc = s->c.jac(s->c.user, t, s->c.y, s->J);
         if (rc != 0) {
-            snprintf(s->message, sizeof s->message, "Jacobian failed (code %d) at t = %.17g", rc, t);
+            snprintf(s->c.message, sizeof s->c.message, "Jacobian failed (code %d) at t = %.17g", rc, t);
             return GNT_ODE_ERR_JACOBIAN;
         }
     } else {
-        memcpy(s->ytmp, s->y, n * sizeof(double));
+        memcpy(s->ytmp, s->c.y, n * sizeof(double));
         for (j = 0; j < n; ++j) {
-            rc = probe(s, (long)j, s->y[j], &delta);
+            rc = probe(s, (long)j, s->c.y[j], &delta);
             if (rc != 0) {
-                snprintf(s->message, sizeof s->message, "right-hand side %s (code %d) in the difference Jacobian "
+                snprintf(s->c.message, sizeof s->c.message, "right-hand side %s (code %d) in the difference Jacobian "
                          "at t = %.17g (column %zu, both sides)", rc < 0 ? "failed" : "not evaluable", rc, t, j);
                 return rc < 0 ? GNT_ODE_ERR_RHS : GNT_ODE_ERR_JACOBIAN;
             }
             for (i = 0; i < n; ++i)
-                s->J[i * n + j] = (s->du[i] - s->f[i]) / delta;
+                s->J[i * n + j] = (s->du[i] - s->c.f[i]) / delta;
         }
     }
     if (!gnt_ode_all_finite(n * n, s->J)) {
-        snprintf(s->message, sizeof s->message, "the Jacobian is not finite at t = %.17g", t);
+        snprintf(s->c.message, sizeof s->c.message, "the Jacobian is not finite at t = %.17g", t);
         return GNT_ODE_ERR_JACOBIAN;
     }
     if (s->v.autonomous) {
@@ -447,12 +236,12 @@ static int jacobian(gnt_rodas5p *s)
     } else {
         rc = probe(s, -1, t, &delta);
         if (rc != 0) {
-            snprintf(s->message, sizeof s->message, "right-hand side %s (code %d) in the df/dt difference at "
+            snprintf(s->c.message, sizeof s->c.message, "right-hand side %s (code %d) in the df/dt difference at "
                      "t = %.17g (both sides)", rc < 0 ? "failed" : "not evaluable", rc, t);
             return rc < 0 ? GNT_ODE_ERR_RHS : GNT_ODE_ERR_JACOBIAN;
         }
         for (i = 0; i < n; ++i)
-            s->dT[i] = (s->du[i] - s->f[i]) / delta;
+            s->dT[i] = (s->du[i] - s->c.f[i]) / delta;
     }
     return GNT_ODE_OK;
 }
@@ -462,18 +251,18 @@ static int jacobian(gnt_rodas5p *s)
 /* The stages of a step of size h from (t, y) with the factorised E. Returns 0, or the rhs code. */
 static int stages(gnt_rodas5p *s, double t, double h)
 {
-    size_t n = s->n, i;
+    size_t n = s->c.n, i;
     int st, j, rc;
     const double inv_h = 1.0 / h;
     for (st = 0; st < NS; ++st) {
         double *k = s->K + (size_t)st * n;
         const double *fst;
         if (st == 0) {
-            fst = s->f;
+            fst = s->c.f;
         } else {
             if (st <= 5) {
                 for (i = 0; i < n; ++i) {
-                    double acc = s->y[i];
+                    double acc = s->c.y[i];
                     for (j = 0; j < st; ++j)
                         acc += AA[st][j] * s->K[(size_t)j * n + i];
                     s->U[i] = acc;
@@ -483,7 +272,7 @@ static int stages(gnt_rodas5p *s, double t, double h)
                 for (i = 0; i < n; ++i)
                     s->U[i] += kprev[i];
             }
-            rc = call_rhs(s, st <= 4 ? t + CC[st] * h : t + h, s->U, s->du);
+            rc = gnt_ode_core_rhs(&s->c, st <= 4 ? t + CC[st] * h : t + h, s->U, s->du);
             if (rc != 0)
                 return rc;
             fst = s->du;
@@ -497,14 +286,14 @@ static int stages(gnt_rodas5p *s, double t, double h)
         lu_solve(n, s->E, s->piv, k);
     }
     for (i = 0; i < n; ++i)
-        s->y_new[i] = s->U[i] + s->K[(size_t)(NS - 1) * n + i];
+        s->c.y_new[i] = s->U[i] + s->K[(size_t)(NS - 1) * n + i];
     return 0;
 }
 
 /* The dense output's combinations of the stages, w_r = sum_i H_ri k_i. */
 static void dense_combinations(gnt_rodas5p *s)
 {
-    size_t n = s->n, i;
+    size_t n = s->c.n, i;
     int r, st;
     for (r = 0; r < NW; ++r)
         for (i = 0; i < n; ++i) {
@@ -521,33 +310,34 @@ static void dense_combinations(gnt_rodas5p *s)
  * norm of the step's error. One evaluation of f and one solve. Returns 0, or the rhs code. */
 static int dense_error(gnt_rodas5p *s, double t, double h, double *err)
 {
-    size_t n = s->n, i;
+    size_t n = s->c.n, i;
     const double *w1 = s->W, *w2 = s->W + n, *w3 = s->W + 2 * n;
     int rc;
     for (i = 0; i < n; ++i)      /* p(1/2) = (y + y_new + (w1 + (w2 + w3 / 2) / 2) / 2) / 2 */
-        s->U[i] = 0.5 * (s->y[i] + s->y_new[i] + 0.5 * (w1[i] + 0.5 * (w2[i] + 0.5 * w3[i])));
-    rc = call_rhs(s, t + 0.5 * h, s->U, s->du);
+        s->U[i] = 0.5 * (s->c.y[i] + s->c.y_new[i] + 0.5 * (w1[i] + 0.5 * (w2[i] + 0.5 * w3[i])));
+    rc = gnt_ode_core_rhs(&s->c, t + 0.5 * h, s->U, s->du);
     if (rc != 0)
         return rc;
     if (!gnt_ode_all_finite(n, s->du))
         return 1;
     for (i = 0; i < n; ++i)      /* h p'(1/2) = y_new - y + (w2 + w3) / 4 */
-        s->r[i] = (s->y_new[i] - s->y[i] + 0.25 * (w2[i] + w3[i])) / h - s->du[i];
+        s->r[i] = (s->c.y_new[i] - s->c.y[i] + 0.25 * (w2[i] + w3[i])) / h - s->du[i];
     lu_solve(n, s->E, s->piv, s->r);
-    *err = gnt_ode_rms_scaled(n, s->r, s->scale);
+    *err = gnt_ode_rms_scaled(n, s->r, s->c.scale);
     return 0;
 }
 
-static int rodas_step(gnt_rodas5p *s)
+static int rodas_step(gnt_ode_core *c)
 {
-    size_t n = s->n, i;
-    double t = s->v.t, min_step = gnt_ode_min_step(t), h_abs, h, t_new, err;
+    gnt_rodas5p *s = (gnt_rodas5p *)c;
+    size_t n = c->n, i;
+    double t = c->v.t, min_step = gnt_ode_min_step(t), h_abs, h, t_new, err;
     int rejected = 0, last_nonfinite = 0, n_singular = 0, rc;
 
     if (!s->v.f_valid) {
-        rc = call_rhs(s, t, s->y, s->f);
-        if (rc != 0 || !gnt_ode_all_finite(n, s->f)) {
-            snprintf(s->message, sizeof s->message, "right-hand side %s (code %d) at the accepted point t = %.17g",
+        rc = gnt_ode_core_rhs(c, t, c->y, c->f);
+        if (rc != 0 || !gnt_ode_all_finite(n, c->f)) {
+            snprintf(c->message, sizeof c->message, "right-hand side %s (code %d) at the accepted point t = %.17g",
                      rc != 0 ? "failed" : "not finite", rc, t);
             return rc != 0 ? GNT_ODE_ERR_RHS : GNT_ODE_ERR_NONFINITE;
         }
@@ -559,29 +349,12 @@ static int rodas_step(gnt_rodas5p *s)
             return rc;
         s->v.jac_valid = 1;
     }
-    h_abs = s->v.h_abs;
-    if (h_abs > s->v.max_step)
-        h_abs = s->v.max_step;
-    else if (h_abs < min_step)
-        h_abs = min_step;
+    h_abs = gnt_ode_core_first_h(c, min_step);
     for (;;) {
         double fac, inv_gh;
-        if (h_abs < min_step) {
-            if (last_nonfinite) {
-                snprintf(s->message, sizeof s->message, "non-finite values (inf/nan) at t = %.17g: the step "
-                         "size fell to %g without curing them", t, h_abs);
-                return GNT_ODE_ERR_NONFINITE;
-            }
-            snprintf(s->message, sizeof s->message, "step size underflow at t = %.17g: h = %g is below "
-                     "10 ulp of t (%g)", t, h_abs, min_step);
-            return GNT_ODE_ERR_STEP_UNDERFLOW;
-        }
-        h = h_abs;
-        t_new = t + h;
-        if (t_new > s->v.t_bound)
-            t_new = s->v.t_bound;
-        h = t_new - t;
-        h_abs = h;
+        if (h_abs < min_step)
+            return gnt_ode_core_step_too_small(c, t, h_abs, min_step, last_nonfinite);
+        h = gnt_ode_core_cut_step(c, t, &h_abs, &t_new);
         inv_gh = 1.0 / (GAMMA * h);
         for (i = 0; i < n * n; ++i)
             s->E[i] = -s->J[i];
@@ -590,34 +363,31 @@ static int rodas_step(gnt_rodas5p *s)
         ++s->v.n_lu;
         if (lu_factor(n, s->E, s->piv) != 0) {
             if (++n_singular > MAX_SINGULAR) {
-                snprintf(s->message, sizeof s->message, "the matrix I/(gamma h) - J is singular at t = %.17g "
+                snprintf(c->message, sizeof c->message, "the matrix I/(gamma h) - J is singular at t = %.17g "
                          "(%d times, h = %g)", t, n_singular, h);
                 return GNT_ODE_ERR_SINGULAR;
             }
             h_abs *= 0.5;
             rejected = 1;
-            ++s->v.n_rejected;
+            ++c->v.n_rejected;
             continue;
         }
         rc = stages(s, t, h);
-        if (rc < 0) {
-            snprintf(s->message, sizeof s->message, "right-hand side failed (code %d) in the step from "
-                     "t = %.17g (h = %g)", rc, t, h);
-            return GNT_ODE_ERR_RHS;
-        }
+        if (rc < 0)
+            return gnt_ode_core_rhs_failed(c, rc, t, h);
         if (rc > 0) {
             err = NAN;
         } else {
             const double *e = s->K + (size_t)(NS - 1) * n;
             for (i = 0; i < n; ++i)
-                s->scale[i] = s->atol[i] + fmax(fabs(s->y[i]), fabs(s->y_new[i])) * s->v.rtol;
-            err = gnt_ode_rms_scaled(n, e, s->scale);
+                c->scale[i] = c->atol[i] + fmax(fabs(c->y[i]), fabs(c->y_new[i])) * c->v.rtol;
+            err = gnt_ode_rms_scaled(n, e, c->scale);
             dense_combinations(s);
             if (s->v.dense_control && err <= 1.0) {
                 double err_dense;
                 rc = dense_error(s, t, h, &err_dense);
                 if (rc < 0) {
-                    snprintf(s->message, sizeof s->message, "right-hand side failed (code %d) at the middle of "
+                    snprintf(c->message, sizeof c->message, "right-hand side failed (code %d) at the middle of "
                              "the step from t = %.17g (h = %g)", rc, t, h);
                     return GNT_ODE_ERR_RHS;
                 }
@@ -625,11 +395,11 @@ static int rodas_step(gnt_rodas5p *s)
                     err = rc > 0 ? NAN : err_dense;
             }
         }
-        if (!isfinite(err) || !gnt_ode_all_finite(n, s->y_new)) {
+        if (!isfinite(err) || !gnt_ode_all_finite(n, c->y_new)) {
             h_abs *= NONFINITE_FACTOR;
             rejected = 1;
             last_nonfinite = 1;
-            ++s->v.n_rejected;
+            ++c->v.n_rejected;
             continue;
         }
         last_nonfinite = 0;
@@ -652,285 +422,145 @@ static int rodas_step(gnt_rodas5p *s)
             break;
         }
         rejected = 1;
-        ++s->v.n_rejected;
-        h_abs = (s->v.n_acc_since_start == 0 && !s->v.stepped) ? h * FAC_REJECT_FIRST : h / fac;
+        ++c->v.n_rejected;
+        h_abs = (s->v.n_acc_since_start == 0 && !c->v.stepped) ? h * FAC_REJECT_FIRST : h / fac;
     }
-    memcpy(s->y_old, s->y, n * sizeof(double));
-    memcpy(s->y, s->y_new, n * sizeof(double));
-    s->v.t_old = t;
-    s->v.t = t_new;
-    s->v.h_abs = h_abs;
-    s->v.stepped = 1;
     s->v.f_valid = 0;
     s->v.jac_valid = 0;
     ++s->v.n_acc_since_start;
-    ++s->v.n_accepted;
+    gnt_ode_core_accept(c, t_new, h_abs);
     return GNT_ODE_OK;
 }
 
-/* The dense output of the last step at t. */
-static int interp(void *solver, double t, double *y)
+
+/* The dense output of the last step at t inside it. */
+static int dense(gnt_ode_core *c, double t, double *y)
 {
-    gnt_rodas5p *s = (gnt_rodas5p *)solver;
-    size_t n = s->n, i;
+    gnt_rodas5p *s = (gnt_rodas5p *)c;
+    size_t n = c->n, i;
     double th, th1;
-    if (t == s->v.t) {
-        memcpy(y, s->y, n * sizeof(double));
-        return GNT_ODE_OK;
-    }
-    if (!s->v.stepped || !(t >= s->v.t_old && t <= s->v.t)) {
-        snprintf(s->message, sizeof s->message, "interpolation at t = %.17g outside the last step [%.17g, %.17g]",
-                 t, s->v.t_old, s->v.t);
-        return GNT_ODE_ERR_ARGUMENT;
-    }
-    th = (t - s->v.t_old) / (s->v.t - s->v.t_old);
+    th = (t - c->v.t_old) / (c->v.t - c->v.t_old);
     th1 = 1.0 - th;
     for (i = 0; i < n; ++i)
-        y[i] = th1 * s->y_old[i] +
-               th * (s->y[i] + th1 * (s->W[i] + th * (s->W[n + i] + th * s->W[2 * n + i])));
+        y[i] = th1 * c->y_old[i] +
+               th * (c->y[i] + th1 * (s->W[i] + th * (s->W[n + i] + th * s->W[2 * n + i])));
     return GNT_ODE_OK;
+}
+
+static void configure(gnt_ode_core *c, const gnt_ode_options *opt)
+{
+    gnt_rodas5p *s = (gnt_rodas5p *)c;
+    s->v.autonomous = opt->autonomous != 0;
+    s->v.dense_control = opt->dense_unchecked == 0;
+    s->v.n_jac = s->v.n_lu = 0;
+}
+
+static void restarted(gnt_ode_core *c)
+{
+    gnt_rodas5p *s = (gnt_rodas5p *)c;
+    s->v.f_valid = 1;
+    s->v.jac_valid = 0;
+    s->v.n_acc_since_start = 0;
+    s->v.h_acc = 0.0;
+    s->v.err_acc = 1e-2;
+}
+
+static const gnt_ode_method RODAS5P = {
+    .name = "Rodas5P", .magic = 0x52443550u /* "RD5P" */, .version = 2u,
+    .size = sizeof(gnt_rodas5p), .max_n = 4096,
+    .n_vectors = 4 + NS + NW, .n_matrices = 2,   /* U, r, dT, ytmp, K, W; J, E */
+    .ints_per_n = 1,                             /* piv */
+    .scalars_offset = offsetof(gnt_rodas5p, v), .scalars_size = sizeof(rodas_scalars),
+    .error_order = ERROR_ORDER, .configure = configure, .restarted = restarted, .step = rodas_step,
+    .dense = dense};
+
+/* ------------------------------------------------------------------ the public calls: the driver's */
+
+int gnt_rodas5p_create(size_t n, int m, gnt_rodas5p **out)
+{
+    gnt_ode_core *c = NULL;
+    gnt_rodas5p *s;
+    int rc;
+    if (out == NULL)
+        return GNT_ODE_ERR_ARGUMENT;
+    rc = gnt_ode_core_create(&RODAS5P, n, m, &c);
+    *out = s = (gnt_rodas5p *)c;
+    if (rc != GNT_ODE_OK)
+        return rc;
+    s->du = c->work;
+    s->U = c->own;
+    s->r = s->U + n;
+    s->dT = s->r + n;
+    s->ytmp = s->dT + n;
+    s->K = s->ytmp + n;
+    s->W = s->K + NS * n;
+    s->J = s->W + NW * n;
+    s->E = s->J + n * n;
+    s->piv = c->own_ints;
+    return GNT_ODE_OK;
+}
+
+void gnt_rodas5p_free(gnt_rodas5p *s)
+{
+    gnt_ode_core_free(CORE(s));
+}
+
+const char *gnt_rodas5p_message(const gnt_rodas5p *s)
+{
+    return gnt_ode_core_message(CORE_OF(s));
+}
+
+int gnt_rodas5p_init(gnt_rodas5p *s, gnt_ode_rhs_fn rhs, gnt_ode_jac_fn jac, gnt_ode_event_fn events,
+                     void *user, const gnt_ode_options *opt, double t0, const double *y0)
+{
+    return gnt_ode_core_init(CORE(s), rhs, jac, events, user, opt, t0, y0);
+}
+
+int gnt_rodas5p_restart(gnt_rodas5p *s, double t, const double *y, double h_hint)
+{
+    return gnt_ode_core_restart(CORE(s), t, y, h_hint);
+}
+
+void gnt_rodas5p_set_max_rhs(gnt_rodas5p *s, long max_rhs)
+{
+    gnt_ode_core_set_max_rhs(CORE(s), max_rhs);
 }
 
 int gnt_rodas5p_interpolate(gnt_rodas5p *s, double t, double *y)
 {
-    if (s == NULL || y == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    if (s->v.status != ST_READY) {
-        snprintf(s->message, sizeof s->message, "interpolate: the solver needs a (re)start");
-        return GNT_ODE_ERR_STATE;
-    }
-    return interp(s, t, y);
+    return gnt_ode_core_interpolate(CORE(s), t, y);
 }
 
 int gnt_rodas5p_advance(gnt_rodas5p *s, double t_target, double *y_out)
 {
-    long n_start;
-    int rc;
-    if (s == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    if (s->v.status != ST_READY) {
-        snprintf(s->message, sizeof s->message, "advance: the solver needs a (re)start%s",
-                 s->v.status == ST_BROKEN ? " after a failure" : "");
-        return GNT_ODE_ERR_STATE;
-    }
-    if (!(t_target >= s->v.t_out) || !(t_target <= s->v.t_bound)) {
-        snprintf(s->message, sizeof s->message, "advance: the target %.17g must be in [t_out, t_bound] = "
-                 "[%.17g, %.17g]", t_target, s->v.t_out, s->v.t_bound);
-        return GNT_ODE_ERR_ARGUMENT;
-    }
-    n_start = s->v.nfev;
-    for (;;) {
-        if (s->m > 0 && s->ev.pending) {
-            if (s->ev.pending_t <= t_target) {
-                double t_event = s->ev.pending_t;
-                s->v.event_index = s->ev.pending_index;
-                rc = gnt_ode_events_consume(&s->ev, s->user, interp, s, s->v.t, s->y_out, s->message);
-                if (rc != GNT_ODE_OK) {
-                    s->v.status = ST_BROKEN;
-                    return rc;
-                }
-                s->v.t_out = t_event;
-                s->v.event_t = t_event;
-                if (y_out != NULL)
-                    memcpy(y_out, s->y_out, s->n * sizeof(double));
-                return GNT_ODE_EVENT;
-            }
-            break;
-        }
-        if (s->v.t >= t_target)
-            break;
-        if (s->v.max_rhs > 0 && s->v.nfev - n_start > s->v.max_rhs) {
-            snprintf(s->message, sizeof s->message, "too much work: more than %ld right-hand-side evaluations "
-                     "on the way from t = %.17g to %.17g (reached t = %.17g)", s->v.max_rhs, s->v.t_out, t_target,
-                     s->v.t);
-            return GNT_ODE_ERR_TOO_MUCH_WORK;
-        }
-        rc = rodas_step(s);
-        if (rc != GNT_ODE_OK) {
-            s->v.status = ST_BROKEN;
-            return rc;
-        }
-        if (s->m > 0) {
-            double *tmp = s->ev.g_lo;
-            s->ev.g_lo = s->ev.g_hi;
-            s->ev.g_hi = tmp;
-            s->ev.t_lo = s->v.t_old;
-            rc = gnt_ode_events_eval(&s->ev, s->user, s->v.t, s->y, s->ev.g_hi, s->message);
-            if (rc == GNT_ODE_OK)
-                rc = gnt_ode_events_scan(&s->ev, s->user, s->v.t, interp, s, s->message);
-            if (rc != GNT_ODE_OK) {
-                s->v.status = ST_BROKEN;
-                return rc;
-            }
-        }
-    }
-    rc = interp(s, t_target, s->y_out);
-    if (rc != GNT_ODE_OK) {
-        s->v.status = ST_BROKEN;
-        return rc;
-    }
-    s->v.t_out = t_target;
-    if (y_out != NULL)
-        memcpy(y_out, s->y_out, s->n * sizeof(double));
-    return GNT_ODE_OK;
+    return gnt_ode_core_advance(CORE(s), t_target, y_out);
 }
 
 double gnt_rodas5p_output(const gnt_rodas5p *s, double *y)
 {
-    if (s == NULL)
-        return NAN;
-    if (y != NULL)
-        memcpy(y, s->y_out, s->n * sizeof(double));
-    return s->v.t_out;
+    return gnt_ode_core_output(CORE_OF(s), y);
 }
 
 void gnt_rodas5p_info(const gnt_rodas5p *s, gnt_ode_info *info)
 {
-    if (s == NULL || info == NULL)
-        return;
-    memset(info, 0, sizeof *info);
-    info->t_out = s->v.t_out;
-    info->t_step = s->v.t;
-    info->t_old = s->v.t_old;
-    info->h_next = s->v.h_abs;
-    info->h_last = s->v.stepped ? s->v.t - s->v.t_old : 0.0;
-    info->event_t = s->v.event_t;
-    info->event_index = s->v.event_index;
-    info->n_rhs = s->v.nfev;
-    info->n_accepted = s->v.n_accepted;
-    info->n_rejected = s->v.n_rejected;
-    info->n_jac = s->v.n_jac;
-    info->n_lu = s->v.n_lu;
-    info->n_event_evals = s->ev.n_evals;
-    info->pending_event = s->m > 0 ? s->ev.pending : 0;
-}
-
-/* ------------------------------------------------------------------ state copies */
-
-static int g_swapped(const gnt_rodas5p *s)
-{
-    return s->m > 0 && s->ev.g_lo != s->block + s->g_offset;
-}
-
-static void g_restore_layout(gnt_rodas5p *s, int swapped)
-{
-    double *base = s->block + s->g_offset;
-    size_t mm = (size_t)s->m;
-    s->ev.g_lo = swapped ? base + mm : base;
-    s->ev.g_hi = swapped ? base : base + mm;
-}
-
-static void ev_to_scalars(const gnt_rodas5p *s, rodas_scalars *v)
-{
-    v->ev_t_lo = s->ev.t_lo;
-    v->ev_pending = s->ev.pending;
-    v->ev_pending_index = s->ev.pending_index;
-    v->ev_pending_t = s->ev.pending_t;
-    v->ev_n_evals = s->ev.n_evals;
-}
-
-static void ev_from_scalars(gnt_rodas5p *s)
-{
-    s->ev.t_lo = s->v.ev_t_lo;
-    s->ev.pending = s->v.ev_pending;
-    s->ev.pending_index = s->v.ev_pending_index;
-    s->ev.pending_t = s->v.ev_pending_t;
-    s->ev.n_evals = s->v.ev_n_evals;
-    s->ev.xtol = s->v.xtol;
+    gnt_ode_core_info(CORE_OF(s), info);
+    if (s != NULL && info != NULL) {
+        info->n_jac = s->v.n_jac;
+        info->n_lu = s->v.n_lu;
+    }
 }
 
 int gnt_rodas5p_copy(gnt_rodas5p *dst, const gnt_rodas5p *src)
 {
-    if (dst == NULL || src == NULL || dst->n != src->n || dst->m != src->m)
-        return GNT_ODE_ERR_ARGUMENT;
-    if (dst == src)
-        return GNT_ODE_OK;
-    memcpy(dst->block, src->block, src->block_len * sizeof(double));
-    memcpy(dst->piv, src->piv, src->n * sizeof(int));
-    memcpy(dst->direction, src->direction, (size_t)(src->m > 0 ? src->m : 1) * sizeof(int));
-    dst->v = src->v;
-    ev_to_scalars(src, &dst->v);
-    ev_from_scalars(dst);
-    g_restore_layout(dst, g_swapped(src));
-    if (dst->rhs == NULL) {
-        dst->rhs = src->rhs;
-        dst->jac = src->jac;
-        dst->event = src->event;
-        dst->user = src->user;
-        dst->ev.fn = src->ev.fn;
-    }
-    memcpy(dst->message, src->message, sizeof dst->message);
-    return GNT_ODE_OK;
+    return gnt_ode_core_copy(CORE(dst), CORE_OF(src));
 }
-
-#define RODAS_MAGIC 0x52443550u  /* "RD5P" */
-#define RODAS_VERSION 1u
 
 int gnt_rodas5p_serialize(const gnt_rodas5p *s, void *buf, size_t size, size_t *needed)
 {
-    gnt_ode_writer w;
-    unsigned header[4];
-    rodas_scalars v;
-    int swapped;
-    if (s == NULL || needed == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    w.p = (unsigned char *)buf;
-    w.size = size;
-    w.pos = 0;
-    header[0] = RODAS_MAGIC;
-    header[1] = RODAS_VERSION;
-    header[2] = (unsigned)s->n;
-    header[3] = (unsigned)s->m;
-    v = s->v;
-    ev_to_scalars(s, &v);
-    swapped = g_swapped(s);
-    gnt_ode_put(&w, header, sizeof header);
-    gnt_ode_put(&w, &v, sizeof v);
-    gnt_ode_put(&w, &swapped, sizeof swapped);
-    gnt_ode_put(&w, s->block, s->block_len * sizeof(double));
-    gnt_ode_put(&w, s->piv, s->n * sizeof(int));
-    gnt_ode_put(&w, s->direction, (size_t)s->m * sizeof(int));
-    *needed = w.pos;
-    if (buf != NULL && size < w.pos)
-        return GNT_ODE_ERR_ARGUMENT;
-    return GNT_ODE_OK;
+    return gnt_ode_core_serialize(CORE_OF(s), buf, size, needed);
 }
 
 int gnt_rodas5p_deserialize(gnt_rodas5p *s, const void *buf, size_t size)
 {
-    gnt_ode_reader r;
-    unsigned header[4];
-    rodas_scalars v;
-    int swapped = 0;
-    if (s == NULL || buf == NULL)
-        return GNT_ODE_ERR_ARGUMENT;
-    r.p = (const unsigned char *)buf;
-    r.size = size;
-    r.pos = 0;
-    r.short_read = 0;
-    gnt_ode_get(&r, header, sizeof header);
-    if (r.short_read || header[0] != RODAS_MAGIC || header[1] != RODAS_VERSION || header[2] != (unsigned)s->n ||
-        header[3] != (unsigned)s->m) {
-        snprintf(s->message, sizeof s->message, "deserialize: not a Rodas5P state of n = %zu, m = %d", s->n, s->m);
-        return GNT_ODE_ERR_ARGUMENT;
-    }
-    gnt_ode_get(&r, &v, sizeof v);
-    gnt_ode_get(&r, &swapped, sizeof swapped);
-    if (r.short_read ||
-        r.pos + s->block_len * sizeof(double) + s->n * sizeof(int) + (size_t)s->m * sizeof(int) != size) {
-        snprintf(s->message, sizeof s->message, "deserialize: %zu bytes, not the size of a Rodas5P state", size);
-        return GNT_ODE_ERR_ARGUMENT;
-    }
-    if (s->rhs == NULL) {
-        snprintf(s->message, sizeof s->message, "deserialize: initialise the solver (callbacks) first");
-        return GNT_ODE_ERR_STATE;
-    }
-    gnt_ode_get(&r, s->block, s->block_len * sizeof(double));
-    gnt_ode_get(&r, s->piv, s->n * sizeof(int));
-    gnt_ode_get(&r, s->direction, (size_t)s->m * sizeof(int));
-    s->v = v;
-    ev_from_scalars(s);
-    g_restore_layout(s, swapped);
-    s->message[0] = '\0';
-    return GNT_ODE_OK;
+    return gnt_ode_core_deserialize(CORE(s), buf, size);
 }
