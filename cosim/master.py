@@ -38,19 +38,26 @@ class RunResult:
     fmu_time_s: dict = field(default_factory=dict)  # FMU name -> wall time inside its FMI calls [s]
 
 
-def build_fmu(name: str, scenario, target: Path) -> Path:
-    """Build the scenario's FMU ``name`` (one of :data:`ORDER`) into ``target``."""
+# the backend each FMU of a co-simulation is built with by default (fmu_packaging.recipes.BACKENDS)
+BACKEND = {"gnt": "native", "powertrain": "python", "driver": "python"}
+
+
+def build_fmu(name: str, scenario, target: Path, backend: str | None = None) -> Path:
+    """Build the scenario's FMU ``name`` (one of :data:`ORDER`) into ``target`` with ``backend`` ("native" or
+    "python"; None: :data:`BACKEND`)."""
     from fmu_packaging.recipes import build_driver, build_gnt_vehicle, build_powertrain
 
     builders = {"gnt": (build_gnt_vehicle, scenario.vehicle), "powertrain": (build_powertrain, scenario.powertrain),
                 "driver": (build_driver, scenario.driver)}
     builder, source = builders[name]
-    return builder(source, target)
+    return builder(source, target, backend=backend or BACKEND[name])
 
 
-def build_fmus(scenario, fmu_dir: Path) -> dict[str, Path]:
-    """Build the three FMUs of a scenario into ``fmu_dir/<name>``."""
-    return {name: build_fmu(name, scenario, fmu_dir / name) for name in ("gnt", "powertrain", "driver")}
+def build_fmus(scenario, fmu_dir: Path, backends: dict | None = None) -> dict[str, Path]:
+    """Build the three FMUs of a scenario into ``fmu_dir/<name>`` (``backends``: name -> backend, see
+    :data:`BACKEND`)."""
+    return {name: build_fmu(name, scenario, fmu_dir / name, (backends or {}).get(name))
+            for name in ("gnt", "powertrain", "driver")}
 
 
 def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = True,

@@ -18,8 +18,12 @@
    more line shows inputs that change at every step.
 5. The same G3T scenario with LuGre slip against pure rolling: wall time and
    final-position error at several tolerances (compare equal errors).
+6. The native GNTVehicle.fmu (C): the right-hand side timed in a C loop against
+   the Python one for N = 0, 3, 10, 50; fmi2DoStep at 10 ms in FMPy with inputs
+   changing at every step, native against pythonfmu, husky_G2T and G3T; the 60 s
+   G3T scenario through the native FMU (wall time, real-time factor); file sizes.
 
-Run:  python examples/benchmark.py  [--quick] [--skip-symbolic]
+Run:  python examples/benchmark.py  [--quick] [--skip-symbolic] [--only-native]
 Machines here are shared and noisy: compare ratios from one run. Integration
 times are the best of 3 runs (both models); a derivation is timed once.
 """
@@ -127,8 +131,12 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="fewer repetitions")
     parser.add_argument("--skip-symbolic", action="store_true", help="skip part 3 (sympy)")
+    parser.add_argument("--only-native", action="store_true", help="only part 6 (the native FMU)")
     args = parser.parse_args(argv)
     repeat = 200 if args.quick else 1000
+    if args.only_native:
+        native_section(args.quick)
+        return
 
     rhs_costs([0, 1, 3, 10, 30, 50], repeat)
 
@@ -144,6 +152,7 @@ def main(argv=None):
         symbolic_section(tol)
     fmu_section()
     lugre_section()
+    native_section(args.quick)
 
 
 def symbolic_section(tol):
@@ -206,13 +215,13 @@ def fmu_section():
     from gnt_fmu.simulation import simulate
     from fmu_packaging import build_gnt_vehicle
 
-    print(f"\n4. {T_END:g} s G3T through GNTVehicle.fmu in FMPy vs the direct simulation "
+    print(f"\n4. {T_END:g} s G3T through GNTVehicle.fmu (pythonfmu backend) in FMPy vs the direct simulation "
           f"(outputs sampled at the communication step, torques {FMU_TORQUES} N m)")
     vehicle = scenario_vehicle(3)
     with tempfile.TemporaryDirectory() as tmp:
         spec = Path(tmp) / "g3t_benchmark.toml"
         spec.write_text(vehicle_toml(vehicle_to_dict(vehicle)))
-        fmu_path = build_gnt_vehicle(spec, tmp)
+        fmu_path = build_gnt_vehicle(spec, tmp, backend="python")
         print(f"   {'step':>6} {'direct [s]':>10} {'FMU [s]':>8} {'overhead':>9} {'max rel. diff':>13}")
         for step in (0.01, 0.001):
             direct_wall, direct = best_of(2, lambda: simulate(vehicle, *FMU_TORQUES, t_end=T_END, dt_out=step,
@@ -254,6 +263,147 @@ def lugre_section():
             wall, seg = best_of(5, lambda: advance(model, model.initial_state(), 0.0, T_END, inputs, tol))
             error = math.hypot(seg.x[-1][0] - ref[0], seg.x[-1][1] - ref[1])
             print(f"   {name:8} {method:6} {rtol:6.0e} {wall:8.3f} {seg.n_rhs:9d} {error:18.1e}")
+
+
+# the C right-hand side timed in a C loop (no ctypes call per evaluation), compiled with the FMU's toolchain
+BENCH_C = r"""
+#define _POSIX_C_SOURCE 199309L
+#include <stdlib.h>
+#include <time.h>
+#include "model.h"
+__attribute__((visibility("default")))       /* the toolchain compiles with -fvisibility=hidden */
+double gnt_bench_rhs(const double *params, size_t n_params, const double *x, const double *u, long calls)
+{
+    gnt_model model;
+    double *xdot;
+    struct timespec a, b;
+    long k;
+    if (gnt_model_init(&model, params, n_params, 0, 0) != GNT_OK) return -1.0;
+    xdot = (double *)malloc((size_t)gnt_n_states(&model) * sizeof(double));
+    clock_gettime(CLOCK_MONOTONIC, &a);
+    for (k = 0; k < calls; k++) {
+        gnt_rhs(&model, 0.0, x, u, xdot);
+        __asm__ __volatile__("" : : "g"(xdot) : "memory");   /* keep every call */
+    }
+    clock_gettime(CLOCK_MONOTONIC, &b);
+    free(xdot);
+    gnt_model_free(&model);
+    return ((double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec)) / (double)calls;
+}
+"""
+
+
+def c_rhs_library(folder: Path):
+    import ctypes
+
+    from fmu_packaging import native_build, native_toolchain
+
+    source = folder / "bench_rhs.c"
+    source.write_text(BENCH_C)
+    sources = [native_build.MECHANICS_DIR / s for s in native_build.MECHANICS_SOURCES] + [source]
+    so = native_toolchain.compile_native(sources, [native_build.MECHANICS_DIR], "linux64", folder / "bench_rhs.so",
+                                         exports=("gnt_bench_rhs",))
+    lib = ctypes.CDLL(str(so))
+    dp = ctypes.POINTER(ctypes.c_double)
+    lib.gnt_bench_rhs.restype = ctypes.c_double
+    lib.gnt_bench_rhs.argtypes = [dp, ctypes.c_size_t, dp, dp, ctypes.c_long]
+    return lib
+
+
+def native_rhs_costs(folder: Path, quick: bool):
+    import ctypes
+
+    from fmu_packaging.native_data import pack_parameters
+
+    lib = c_rhs_library(folder)
+
+    def as_ptr(array):
+        return array.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+    print("   right-hand side, C (timed in a C loop, best of 5) against Python (timeit, best of 5)")
+    print(f"   {'N':>3} {'C [us]':>8} {'C us/segment':>13} {'Python [us]':>11} {'ratio':>6}")
+    costs = {}
+    for n in (0, 3, 10, 50):
+        vehicle = scenario_vehicle(n)
+        model = GNTModel(vehicle)
+        x = model.initial_state()
+        x[model.i_nu] = (12.0, 10.0)
+        x[model.i_psi] = np.linspace(0.0, 0.2, n + 1)
+        u = inputs(1.0)
+        params = pack_parameters(vehicle)
+        calls = 20000 if quick else 200000
+        c_cost = min(lib.gnt_bench_rhs(as_ptr(params), params.size, as_ptr(x), as_ptr(u), calls) for _ in range(5))
+        python = min(timeit.repeat(lambda: model.rhs(0.0, x, u), number=200, repeat=5)) / 200
+        costs[n] = c_cost
+        print(f"   {n:>3} {c_cost * 1e6:8.3f} {c_cost * 1e6 / (n + 1):13.3f} {python * 1e6:11.1f} {python / c_cost:5.0f}x")
+    print(f"   C cost ratio N=50 / N=10: {costs[50] / costs[10]:.2f} (segment ratio {51 / 11:.2f}; linear if not larger)")
+
+
+def do_step_cost(fmu_path, steps):
+    """FMPy low level: setReal of both torques (changing at every step), doStep of 10 ms, getReal of every
+    output; returns (doStep alone, the whole step) per step [s]."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(fmu_path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outputs = [vr[v.name] for v in md.modelVariables if v.causality == "output"]
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu_path)), modelIdentifier="GNTVehicle",
+                    instanceName="bench")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    in_step = 0.0
+    start = time.perf_counter()
+    for k in range(steps):
+        t = 0.01 * k
+        fmu.setReal([vr["tau_r0"], vr["tau_l0"]], [tau_r(t), tau_l(t)])
+        before = time.perf_counter()
+        fmu.doStep(currentCommunicationPoint=t, communicationStepSize=0.01)
+        in_step += time.perf_counter() - before
+        fmu.getReal(outputs)
+    total = time.perf_counter() - start
+    fmu.terminate()
+    fmu.freeInstance()
+    return in_step / steps, total / steps
+
+
+def native_section(quick: bool = False):
+    import tempfile
+
+    from gnt_fmu.config import vehicle_to_dict, vehicle_toml
+    from fmu_packaging import build_gnt_vehicle
+
+    print("\n6. the native GNTVehicle.fmu (C, zig) against the pythonfmu backend, in the same run")
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        native_rhs_costs(tmp, quick)
+        spec = tmp / "g3t_benchmark.toml"
+        spec.write_text(vehicle_toml(vehicle_to_dict(scenario_vehicle(3))))
+        fmus = {}
+        for name, source in (("husky_G2T", "husky_G2T"), ("G3T", spec)):
+            for backend in ("native", "python"):
+                fmus[name, backend] = build_gnt_vehicle(source, tmp / f"{name}_{backend}", backend=backend)
+        print("   fmi2DoStep at 10 ms in FMPy, torques changing at every step (the integrator restarts at each), "
+              "mean of the steps")
+        print(f"   {'vehicle':10} {'backend':7} {'steps':>5} {'doStep [us]':>11} {'step+set+get [us]':>17} "
+              f"{'FMU size [kB]':>13}")
+        for (name, backend), path in fmus.items():
+            steps = (500 if quick else 2000) if backend == "native" else (100 if quick else 300)
+            in_step, total = do_step_cost(path, steps)
+            fmus[name, backend] = (path, in_step)
+            print(f"   {name:10} {backend:7} {steps:5d} {in_step * 1e6:11.1f} {total * 1e6:17.1f} "
+                  f"{path.stat().st_size / 1024:13.0f}")
+        for name in ("husky_G2T", "G3T"):
+            print(f"   {name}: native {fmus[name, 'python'][1] / fmus[name, 'native'][1]:.0f}x faster per doStep")
+        wall, _ = best_of(3, lambda: fmu_run(fmus["G3T", "native"][0], 0.01))
+        wall_1ms, _ = best_of(3, lambda: fmu_run(fmus["G3T", "native"][0], 0.001))
+        changing = lambda t: (2.0 + 0.4 * math.sin(0.5 * t), 2.0 - 0.4 * math.sin(0.5 * t))  # noqa: E731
+        wall_changing, _ = best_of(3, lambda: fmu_run(fmus["G3T", "native"][0], 0.01, changing))
+        print(f"   {T_END:g} s G3T scenario through the native FMU (every output read at every step): 10 ms "
+              f"{wall:.3f} s (real-time factor {T_END / wall:.0f}x), 1 ms {wall_1ms:.3f} s ({T_END / wall_1ms:.0f}x), "
+              f"inputs changing at every 10 ms step {wall_changing:.3f} s ({T_END / wall_changing:.0f}x)")
 
 
 if __name__ == "__main__":

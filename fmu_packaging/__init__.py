@@ -1,6 +1,6 @@
 """FMU packaging: the recipes of GNTVehicle.fmu, Powertrain.fmu and Driver.fmu, the model-description
-writer, the guarded slave base and the three slaves. The C sources (the shim, later the native FMUs) are in
-``build/``.
+writer, the guarded slave base and the three slaves, the native GNTVehicle build (``native_build``,
+``native_data``, ``native_toolchain``). The C sources (the shim, the native FMUs) are in ``build/``.
 
 ``from fmu_packaging import build_gnt_vehicle`` works; the import is lazy, so an FMU that ships a slave of
 this package does not ship the recipes.

@@ -22,6 +22,7 @@ BASE_UNITS = {
     "m2": {"m": 2},
     "rad": {"rad": 1},
     "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
     "m/s": {"m": 1, "s": -1},
     "m/s2": {"m": 1, "s": -2},
     "kg": {"kg": 1},
@@ -150,8 +151,9 @@ def describe(scalars, variables: dict, *, model_identifier: str, guid: str, desc
         node = ET.SubElement(structure, "Derivatives")
         for sc in derivatives:
             ET.SubElement(node, "Unknown", index=str(index_of[sc.name]))
-    node = ET.SubElement(structure, "InitialUnknowns")
-    for sc in outputs + derivatives:
+    node = ET.SubElement(structure, "InitialUnknowns")       # FMI 2.0 section 2.2.8: in index order
+    calculated_states = [sc for sc in states if sc.initial in ("approx", "calculated")]
+    for sc in sorted(outputs + calculated_states + derivatives, key=lambda sc: index_of[sc.name]):
         ET.SubElement(node, "Unknown", index=str(index_of[sc.name]))
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)

@@ -255,22 +255,34 @@ def variables_table_html(variables: dict) -> str:
             f"<th>description</th></tr>\n{rows}\n</table>")
 
 
-def build_command(prog: str, what: str, builder, argv=None) -> int:
-    """The ``<prog> build FILE -o DIR`` command of an FMU (exit 0 built, 2 invalid file, 3 build failed)."""
+BACKEND_HELP = {"native": "C binaries for linux64 and win64, Co-Simulation and Model Exchange, no Python at run "
+                          "time (compiled with zig)",
+                "python": "pythonfmu with this project's shim: linux64, needs this Python at run time"}
+
+
+def build_command(prog: str, what: str, builder, argv=None, backends=("python",)) -> int:
+    """The ``<prog> build FILE -o DIR [--backend B]`` command of an FMU (exit 0 built, 2 invalid file or an
+    unavailable backend, 3 build failed); ``backends``: those this FMU has, the first is the default."""
     import argparse
 
     from gnt_kit.config_files import ConfigError
 
-    parser = argparse.ArgumentParser(prog=prog, description=f"Build FMI 2.0 Co-Simulation FMUs ({what}).",
+    parser = argparse.ArgumentParser(prog=prog, description=f"Build FMI 2.0 FMUs ({what}).",
                                      epilog=f"Example: {prog} build FILE -o out/")
     sub = parser.add_subparsers(dest="command", required=True)
     build = sub.add_parser("build", help=f"build the FMU from a {what} file")
     build.add_argument("file", metavar=what.upper().replace(" ", "_"), help=f"{what} TOML file or preset name")
     build.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
-    build.add_argument("--cc", default=None, help="C compiler for the FMU's shim (default: $CC or cc)")
+    build.add_argument("--backend", choices=sorted(BACKEND_HELP), default=backends[0],
+                       help=f"{'; '.join(f'{b}: {BACKEND_HELP[b]}' for b in backends)} (default: {backends[0]})")
+    build.add_argument("--cc", default=None, help="C compiler for the python backend's shim (default: $CC or cc)")
     args = parser.parse_args(argv)
+    if args.backend not in backends:
+        print(f"{prog}: error: --backend {args.backend}: the {what} FMU has no {args.backend} backend yet "
+              f"(available: {', '.join(backends)}; the native powertrain and driver follow)", file=sys.stderr)
+        return 2
     try:
-        path = builder(args.file, args.output, cc=args.cc)
+        path = builder(args.file, args.output, cc=args.cc, backend=args.backend)
     except ConfigError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2

@@ -4,7 +4,8 @@ Each row names the FMU, its slave class and how its source file becomes the
 data the slave embeds, its variables and its documentation; :func:`build` runs
 the generic steps of :mod:`fmu_packaging.recipe` for any row.
 
-    build_gnt_vehicle("G3T", "out/")           # out/GNTVehicle.fmu (gnt-fmu build)
+    build_gnt_vehicle("G3T", "out/")           # out/GNTVehicle.fmu (gnt-fmu build), native C binaries
+    build_gnt_vehicle("G3T", "out/", backend="python")   # the pythonfmu FMU
     build_powertrain("husky_24V", "out/")      # out/Powertrain.fmu (powertrain-fmu build)
     build_driver("driver.toml", "out/")        # out/Driver.fmu
 """
@@ -83,8 +84,9 @@ def build(recipe: Recipe, source_file: str | Path, out_dir: str | Path, cc: str 
                      prepared.description, prepared.documentation, Path(out_dir), cc)
 
 
-def _vehicle(vehicle_file) -> Prepared:
-    """The number of trailers, the hitch geometry and a height map are structural; the rest are parameters."""
+def prepare_vehicle(vehicle_file) -> Prepared:
+    """The number of trailers, the hitch geometry and a height map are structural; the rest are parameters
+    (both backends: the native build takes its variables and description from here too)."""
     from gnt_fmu.config import load_vehicle, vehicle_to_dict
     from gnt_fmu.variables import INPUTS, output_variables, parameter_variables
 
@@ -170,23 +172,45 @@ def _documentation(model_identifier: str, title: str, text: str, variables: dict
 """
 
 
-GNT_VEHICLE = Recipe("GNTVehicle", "fmu_packaging.gnt_vehicle_slave", "GNTVehicleSlave", "gnt_vehicle", _vehicle)
+GNT_VEHICLE = Recipe("GNTVehicle", "fmu_packaging.gnt_vehicle_slave", "GNTVehicleSlave", "gnt_vehicle",
+                     prepare_vehicle)
 POWERTRAIN = Recipe("Powertrain", "fmu_packaging.powertrain_slave", "PowertrainSlave", "powertrain_slave", _powertrain)
 DRIVER = Recipe("Driver", "fmu_packaging.driver_slave", "DriverSlave", "driver_slave", _driver)
 RECIPES = {r.model_identifier: r for r in (GNT_VEHICLE, POWERTRAIN, DRIVER)}
 
 
-def build_gnt_vehicle(vehicle_file: str | Path, out_dir: str | Path, cc: str | None = None) -> Path:
-    """Build ``out_dir/GNTVehicle.fmu`` from a vehicle file or preset name; ConfigError when it is invalid,
-    :class:`BuildError` when a build step fails."""
+BACKENDS = {"GNTVehicle": ("native", "python"), "Powertrain": ("python",), "Driver": ("python",)}
+
+
+def _backend(model_identifier: str, backend: str) -> str:
+    if backend not in BACKENDS[model_identifier]:
+        raise BuildError(f"backend {backend!r}: {model_identifier}.fmu is built with "
+                         f"{' or '.join(BACKENDS[model_identifier])} only (the native powertrain and driver follow)")
+    return backend
+
+
+def build_gnt_vehicle(vehicle_file: str | Path, out_dir: str | Path, cc: str | None = None,
+                      backend: str = "native") -> Path:
+    """Build ``out_dir/GNTVehicle.fmu`` from a vehicle file or preset name: ``backend`` "native" (C binaries
+    for linux64 and win64, :mod:`fmu_packaging.native_build`; ``cc`` is not used, zig compiles) or "python"
+    (pythonfmu with the shim, compiled by ``cc``). ConfigError when the file is invalid, :class:`BuildError`
+    when a build step fails (a missing compiler too)."""
+    if _backend("GNTVehicle", backend) == "native":
+        from .native_build import build_native_gnt_vehicle
+
+        return build_native_gnt_vehicle(vehicle_file, out_dir)
     return build(GNT_VEHICLE, vehicle_file, out_dir, cc)
 
 
-def build_powertrain(powertrain_file: str | Path, out_dir: str | Path, cc: str | None = None) -> Path:
-    """Build ``out_dir/Powertrain.fmu`` from a powertrain file or preset name."""
+def build_powertrain(powertrain_file: str | Path, out_dir: str | Path, cc: str | None = None,
+                     backend: str = "python") -> Path:
+    """Build ``out_dir/Powertrain.fmu`` from a powertrain file or preset name (pythonfmu backend only)."""
+    _backend("Powertrain", backend)
     return build(POWERTRAIN, powertrain_file, out_dir, cc)
 
 
-def build_driver(driver_file: str | Path, out_dir: str | Path, cc: str | None = None) -> Path:
-    """Build ``out_dir/Driver.fmu`` from a driver file (cycle, route, controller)."""
+def build_driver(driver_file: str | Path, out_dir: str | Path, cc: str | None = None,
+                 backend: str = "python") -> Path:
+    """Build ``out_dir/Driver.fmu`` from a driver file (cycle, route, controller; pythonfmu backend only)."""
+    _backend("Driver", backend)
     return build(DRIVER, driver_file, out_dir, cc)

@@ -45,7 +45,7 @@ def rng():
 
 
 # ------------------------------------------------------------------ FMUs, built once per test run
-FMU_FIXTURES = ("fmus", "pt_fmus", "driver_fmu", "lugre_fmu")
+FMU_FIXTURES = ("fmus", "pt_fmus", "driver_fmu", "lugre_fmu", "native_fmu")
 
 
 def pytest_collection_modifyitems(items):
@@ -56,10 +56,11 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.fmu)
 @pytest.fixture(scope="session")
 def fmus(tmp_path_factory):
-    """GNTVehicle.fmu of G1T and G2T, built with the contract command."""
+    """GNTVehicle.fmu of G1T and G2T, the pythonfmu backend, built with the contract command."""
     from fmu_helpers import build_with_cli
 
-    return build_with_cli(tmp_path_factory, "gnt_cli.gnt_fmu", ("G1T", "G2T"), "GNTVehicle.fmu")
+    return build_with_cli(tmp_path_factory, "gnt_cli.gnt_fmu", ("G1T", "G2T"), "GNTVehicle.fmu",
+                          extra=("--backend", "python"))
 
 
 @pytest.fixture(scope="session")
@@ -81,7 +82,7 @@ def driver_fmu(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def lugre_fmu(tmp_path_factory):
-    """GNTVehicle.fmu of a G2T with LuGre slip on pavement (mu_rr 0.01), and its vehicle file."""
+    """GNTVehicle.fmu (pythonfmu backend) of a G2T with LuGre slip on pavement (mu_rr 0.01)."""
     from gnt_fmu import load_vehicle
     from gnt_fmu.config import vehicle_to_dict, vehicle_toml
     from fmu_packaging.recipes import build_gnt_vehicle
@@ -93,4 +94,23 @@ def lugre_fmu(tmp_path_factory):
     out = tmp_path_factory.mktemp("lugre")
     path = out / "g2t_lugre.toml"
     path.write_text(vehicle_toml(raw))
-    return build_gnt_vehicle(path, out / "fmu")
+    return build_gnt_vehicle(path, out / "fmu", backend="python")
+
+
+@pytest.fixture(scope="session")
+def native_fmu(tmp_path_factory):
+    """The native GNTVehicle.fmu of a vehicle file or preset, built once per test session:
+    ``native_fmu("G2T")`` (both binaries, linux64 and win64, from the C sources in build/native/)."""
+    from pathlib import Path
+
+    from fmu_packaging.recipes import build_gnt_vehicle
+
+    built = {}
+
+    def build(vehicle) -> Path:
+        key = str(vehicle)
+        if key not in built:
+            built[key] = build_gnt_vehicle(vehicle, tmp_path_factory.mktemp(f"native_{Path(key).stem}"))
+        return built[key]
+
+    return build

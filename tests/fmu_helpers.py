@@ -70,8 +70,14 @@ class LoggedFMU:
         return self.get()
 
     def close(self):
+        from fmpy.fmi1 import FMICallException
+
         try:
             self.fmu.terminate()
+        except FMICallException:
+            # an instance in the error state may only be reset or freed (FMI 2.0.4, 2.1.5): a native FMU refuses
+            # fmi2Terminate there
+            assert any(s >= 3 for s, _, _ in self.messages), "fmi2Terminate failed without an earlier error"
         finally:
             self.fmu.freeInstance()
             shutil.rmtree(self.unzipped, ignore_errors=True)
@@ -107,15 +113,15 @@ def as_array(values) -> np.ndarray:
     return np.asarray(values, dtype=float)
 
 
-def build_with_cli(tmp_path_factory, module: str, presets, fmu_name: str) -> dict:
-    """Build one FMU per preset with the contract command ``python -m <module> build PRESET -o DIR``."""
+def build_with_cli(tmp_path_factory, module: str, presets, fmu_name: str, extra=()) -> dict:
+    """Build one FMU per preset with the contract command ``python -m <module> build PRESET -o DIR [extra]``."""
     import subprocess
     import sys
 
     built = {}
     for preset in presets:
         out = tmp_path_factory.mktemp(preset)
-        proc = subprocess.run([sys.executable, "-m", module, "build", preset, "-o", str(out)],
+        proc = subprocess.run([sys.executable, "-m", module, "build", preset, "-o", str(out), *extra],
                               capture_output=True, text=True, timeout=300)
         assert proc.returncode == 0, proc.stderr
         built[preset] = out / fmu_name

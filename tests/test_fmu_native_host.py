@@ -1,4 +1,5 @@
-"""GNTVehicle.fmu in a non-Python host: the Rust fmi-sim CLI (installed by scripts/setup-hosts.sh).
+"""GNTVehicle.fmu of the pythonfmu backend in a non-Python host: the Rust fmi-sim CLI (installed by
+scripts/setup-hosts.sh); the native backend's runs are in tests/test_native_fmu.py.
 
 No LD_PRELOAD, no PYTHONPATH: the FMU's shim must find libpython and the packages itself.
 """
@@ -25,7 +26,7 @@ def fmi_sim():
 @pytest.fixture(scope="module")
 def g2t_fmu(tmp_path_factory):
     out = tmp_path_factory.mktemp("native")
-    proc = subprocess.run([sys.executable, "-m", "gnt_cli.gnt_fmu", "build", "G2T", "-o", str(out)],
+    proc = subprocess.run([sys.executable, "-m", "gnt_cli.gnt_fmu", "build", "G2T", "-o", str(out), "--backend", "python"],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     return out / "GNTVehicle.fmu"

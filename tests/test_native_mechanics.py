@@ -2,7 +2,7 @@
 
 The C sources are compiled with the system gcc into a shared library (``-O2 -shared -fPIC -std=c99 -Wall
 -Wextra -Werror``) in a temporary folder and loaded with ctypes; each vehicle is packed into the flat
-parameter array of model.h by :func:`pack_parameters` below. The right-hand side, the outputs and the
+parameter array of model.h by :func:`fmu_packaging.native_data.pack_parameters`. The right-hand side, the outputs and the
 LuGre Jacobian must equal GNTModel / SlipGNTModel to 1e-11 normwise relative and componentwise (each
 entry to 1e-11 of its own size, or an absolute floor of 1e-12 times the vector's size for entries that
 are zero or nearly so), on random configurations and inputs: the shipped presets, random segments for
@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 
 from conftest import vehicle_dict
+from fmu_packaging.native_data import layout_sizes, pack_parameters
 from native_build_helpers import build_library
 from gnt_fmu.config import ConfigError, load_vehicle, preset_names, vehicle_from_dict
 from gnt_fmu.model import GNTModel
@@ -54,62 +55,9 @@ double gnt_test_bench_rhs(gnt_model *model, const double *x, const double *u, do
 """
 
 # ------------------------------------------------------------------------------- parameter packing
-# The layout is defined once, in the comment block of build/native/gnt_fmu/model.h ("Parameter array");
-# this packer follows it (gnt_param_count and layout_sizes must agree, tested). Raw vehicle-file values in
-# SI units; the C side derives the model's parameters (axle loads, inertias, drag coefficients) itself.
-# A height map enters as the knots and coefficients of the very spline the Python model evaluates
-# (scipy's RectBivariateSpline, kx = ky = 3, s = 0), computed here at build time. (build/ holds no
-# Python, README "Layout": a native FMU recipe would take this function into fmu_packaging/.)
-PARAMS_VERSION = 1
-HEADER = 16
-LUGRE_N = 6
-SEGMENT_KEYS = ("a", "b", "L", "Lh", "m", "I", "r", "m_w", "I_w", "Cd", "A")   # then terrain.mu_rr[i]
-SEGMENT_N = len(SEGMENT_KEYS) + 1
-AREA_N = 5 + LUGRE_N
-FRICTION_CODES = {"rolling": 0, "lugre": 1}
-
-
-def height_spline(vehicle):
-    """(tx, ty, c) of the vehicle's height-map spline, or None for a plane (the model's own spline)."""
-    from gnt_fmu.terrain import HeightField
-
-    height = HeightField.from_spec(vehicle.terrain)
-    if height.is_plane:
-        return None
-    tx, ty, c = height._spline.tck[:3]
-    assert tuple(height._spline.degrees) == (3, 3)
-    return np.asarray(tx, float), np.asarray(ty, float), np.asarray(c, float)
-
-
-def layout_sizes(n_segments: int, n_areas: int, ntx: int = 0, nty: int = 0) -> int:
-    """Length of the parameter array (as gnt_param_count)."""
-    size = HEADER + LUGRE_N + SEGMENT_N * n_segments + AREA_N * n_areas
-    if ntx:
-        size += ntx + nty + (ntx - 4) * (nty - 4)
-    return size
-
-
-def pack_parameters(vehicle) -> np.ndarray:
-    """The parameter array of ``vehicle`` (model.h)."""
-    terrain, opts, env = vehicle.terrain, vehicle.options, vehicle.environment
-    spline = height_spline(vehicle)
-    ntx, nty = (len(spline[0]), len(spline[1])) if spline is not None else (0, 0)
-    header = [PARAMS_VERSION, len(vehicle.segments), FRICTION_CODES[opts.friction_model], len(terrain.areas),
-              ntx, nty, env.g, env.rho_air, terrain.slope[0], terrain.slope[1], terrain.smoothing,
-              opts.v_eps_roll, opts.v_eps_drag, opts.omega_eps_brake, opts.jackknife_limit, 0.0]
-    assert len(header) == HEADER
-    values = header + list(terrain.lugre.as_tuple())
-    for i, seg in enumerate(vehicle.segments):
-        values += [getattr(seg, key) for key in SEGMENT_KEYS] + [terrain.mu_rr[i]]
-    for area in terrain.areas:
-        values += [area.mu_rr, area.x[0], area.x[1], area.y[0], area.y[1], *area.lugre.as_tuple()]
-    if spline is not None:
-        values += list(spline[0]) + list(spline[1]) + list(spline[2])
-    out = np.array(values, dtype=float)
-    assert out.size == layout_sizes(len(vehicle.segments), len(terrain.areas), ntx, nty)
-    return out
-
-
+# The layout is defined once, in the comment block of build/native/gnt_fmu/model.h ("Parameter array"); the
+# packer that follows it is the native FMU's build step (fmu_packaging/native_data.py), tested here against
+# gnt_param_count (test_parameter_layout_is_one_definition).
 STATS: dict[str, dict[str, float]] = {}
 
 

@@ -153,7 +153,9 @@ def test_model_exchange_with_cvode_matches_the_closed_form(fmu):
 # ------------------------------------------------------------------ what the binaries need
 
 
-def test_shared_object_exports_fmi2_only_and_needs_glibc_2_17(so):
+def check_shared_object(so):
+    """A native FMU's .so: exports exactly the fmi2* functions, needs only libc and libm, no GLIBC_ symbol version
+    newer than 2.17, and no writable global data (.data, .bss). Returns (needed, highest GLIBC version)."""
     readelf, objdump = shutil.which("readelf"), shutil.which("objdump")
     assert readelf and objdump, "binutils (readelf, objdump) are needed"
     symbols = subprocess.run([readelf, "--dyn-syms", "-W", str(so)], capture_output=True, text=True, check=True).stdout
@@ -172,6 +174,11 @@ def test_shared_object_exports_fmi2_only_and_needs_glibc_2_17(so):
     writable = {m.group(1): int(m.group(2), 16) for m in
                 re.finditer(r"\]\s+(\.data|\.bss)\s+\S+\s+[0-9a-f]+\s+[0-9a-f]+\s+([0-9a-f]+)", sections)}
     assert not any(writable.values()), writable
+    return needed, max(versions)
+
+
+def test_shared_object_exports_fmi2_only_and_needs_glibc_2_17(so):
+    check_shared_object(so)
 
 
 def pe_dump(dll):
@@ -184,7 +191,9 @@ def pe_dump(dll):
     pytest.fail("no PE objdump (llvm-objdump or x86_64-w64-mingw32-objdump): scripts/setup-native.sh installs one")
 
 
-def test_dll_exports_fmi2_only_and_imports_system_dlls_only(dll):
+def check_dll(dll):
+    """A native FMU's .dll: exports exactly the fmi2* functions, imports only KERNEL32 and the universal C
+    runtime. Returns the imported DLLs."""
     dump = pe_dump(dll)
     imports = {name.lower() for name in re.findall(r"DLL Name:\s*(\S+)", dump)}
     assert imports and all(n == "kernel32.dll" or n == "ucrtbase.dll" or n.startswith("api-ms-win-crt-")
@@ -192,6 +201,11 @@ def test_dll_exports_fmi2_only_and_imports_system_dlls_only(dll):
     table = dump[dump.index("Export Table"):]
     exports = set(re.findall(r"^\s+\d+\s+0x[0-9a-f]+\s+(\w+)\s*$", table, re.M))
     assert exports == set(nt.FMI2_FUNCTIONS)
+    return imports
+
+
+def test_dll_exports_fmi2_only_and_imports_system_dlls_only(dll):
+    check_dll(dll)
 
 
 def test_a_cached_rebuild_is_quick(fmu, zig, tmp_path):

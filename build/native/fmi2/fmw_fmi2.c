@@ -57,6 +57,8 @@ struct FmwInstance {
     const char *function;               /* the FMI function being served, for messages */
     double time, start_time, stop_time, tolerance, last_successful_time;
     int stop_defined, tolerance_defined, terminated;
+    int refused;                        /* fmw_refuse() during the current call: an error that changed nothing */
+    double step_end;                    /* fmw_step_end() during the current fmi2DoStep (NaN: not called) */
     void *m;                            /* the model's data block */
 };
 
@@ -66,7 +68,11 @@ typedef struct {
     unsigned char bytes[];              /* the serialized state */
 } FmwState;
 
-static const char *const CATEGORIES[] = {"logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError"};
+/* the first four are the categories messages are sent under; "logStatusFatal" (nothing is ever fatal) and
+   "logAll" (= logEvents, all messages) are accepted by fmi2SetDebugLogging, as model descriptions that list
+   pythonfmu's categories name them */
+static const char *const CATEGORIES[] = {"logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError",
+                                         "logStatusFatal", "logAll"};
 #define N_CATEGORIES (sizeof CATEGORIES / sizeof CATEGORIES[0])
 
 /* ------------------------------------------------------------------ logging */
@@ -130,6 +136,8 @@ static fmi2Status fail(const FmwInstance *fi, const char *fmt, ...) {
 }
 
 double fmw_time(const FmwInstance *fi) { return fi->time; }
+void fmw_refuse(FmwInstance *fi) { fi->refused = 1; }
+void fmw_step_end(FmwInstance *fi, double t) { fi->step_end = t; }
 int fmw_is_model_exchange(const FmwInstance *fi) { return fi->type == fmi2ModelExchange; }
 const char *fmw_instance_name(const FmwInstance *fi) { return fi->name; }
 
@@ -199,7 +207,8 @@ static int sized(const FmwInstance *fi, const char *what, size_t n, size_t expec
    (fatal != 0) puts the instance into the error state. */
 static fmi2Status model_status(FmwInstance *fi, fmi2Status s, int fatal) {
     if (s != fmi2OK && s != fmi2Warning && s != fmi2Discard) s = fmi2Error;
-    if (s == fmi2Error && fatal) fi->mode = M_ERROR;
+    if (s == fmi2Error && fatal && !fi->refused) fi->mode = M_ERROR;
+    fi->refused = 0;
     return s;
 }
 
@@ -219,15 +228,16 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
         if (!categories[i]) return fail(fi, "categories[%lu] is NULL", (unsigned long)i);
         for (k = 0; k < N_CATEGORIES && strcmp(categories[i], CATEGORIES[k]) != 0; k++) {}
         if (k == N_CATEGORIES)
-            return fail(fi, "unknown log category '%s' (logEvents, logStatusWarning, logStatusDiscard, logStatusError)",
-                        categories[i]);
+            return fail(fi, "unknown log category '%s' (logEvents, logStatusWarning, logStatusDiscard, "
+                        "logStatusError, logStatusFatal, logAll)", categories[i]);
     }
     if (nCategories == 0) {
         fi->debug = loggingOn ? FMW_LOG_EVENTS : 0;
         return fmi2OK;
     }
     for (i = 0; i < nCategories; i++)     /* status messages are always passed on; events on request */
-        if (strcmp(categories[i], "logEvents") == 0) fi->debug = loggingOn ? FMW_LOG_EVENTS : 0;
+        if (strcmp(categories[i], "logEvents") == 0 || strcmp(categories[i], "logAll") == 0)
+            fi->debug = loggingOn ? FMW_LOG_EVENTS : 0;
     return fmi2OK;
 }
 
@@ -394,8 +404,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
             fmi2Status s = fmw_model.FIELD ? model_status(fi, fmw_model.FIELD(fi, fi->m, vr[i], &v), 0)    \
                                            : fail(fi, "no " TYPENAME " variable has value reference %u",   \
                                                   (unsigned)vr[i]);                                        \
-            if (s == fmi2Error || s == fmi2Discard) return s;                                              \
-            value[i] = (FTYPE)v;                                                                           \
+            value[i] = (FTYPE)v;    /* also on an error: a model may say why and still give a value */     \
             status = worse(status, s);                                                                     \
         }                                                                                                  \
         return status;                                                                                     \
@@ -423,7 +432,7 @@ GETTER(fmi2GetBoolean, fmi2Boolean, int, get_boolean, "Boolean")
     }
 
 #define FINITE_CHECK                                                                                       \
-    if (!isfinite(value[i]))                                                                               \
+    if (!fmw_model.nonfinite_reals && !isfinite(value[i]))                                                 \
         return fail(fi, "value[%lu] for value reference %u is not finite", (unsigned long)i, (unsigned)vr[i]);
 #define NO_CHECK
 #define AS_IS(x) (x)
@@ -855,14 +864,15 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         return fail(fi, "currentCommunicationPoint %.17g is not the FMU's time %.17g", t, fi->time);
     if (fi->stop_defined && t + h > fi->stop_time + 1e-9 * (1.0 + fabs(fi->stop_time)))
         return fail(fi, "a step to %.17g goes past stopTime %.17g", t + h, fi->stop_time);
+    fi->step_end = NAN;
     s = model_status(fi, fmw_model.do_step(fi, fi->m, t, h, &terminate), 1);
     if (s == fmi2Error) return s;
     if (s == fmi2Discard) {
         fi->mode = M_STEP_FAILED;
-        fi->time = fi->last_successful_time = t;
+        fi->time = fi->last_successful_time = isnan(fi->step_end) ? t : fi->step_end;
         return s;
     }
-    fi->time = fi->last_successful_time = t + h;
+    fi->time = fi->last_successful_time = terminate && !isnan(fi->step_end) ? fi->step_end : t + h;
     if (terminate) {
         fi->terminated = 1;
         fi->mode = M_STEP_FAILED;

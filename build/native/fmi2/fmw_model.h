@@ -84,6 +84,11 @@ typedef struct {
     /* optional: fmi2Reset (default: free, zero the block, instantiate) and fmi2FreeInstance */
     fmi2Status (*reset)(FmwInstance *fi, void *m);
     void (*free)(FmwInstance *fi, void *m);
+
+    /* 1: fmi2SetReal hands NaN and infinite values to set_real (the model checks them where its rules say,
+       e.g. inputs at the next step, parameters at fmi2ExitInitializationMode, naming the variable);
+       0 (default): the wrapper refuses them */
+    int nonfinite_reals;
 } FmwModel;
 
 extern const FmwModel fmw_model;      /* defined by the model source */
@@ -103,6 +108,13 @@ void fmw_log(const FmwInstance *fi, fmi2Status status, const char *fmt, ...)
 /* fmi2OK when the environment may set a variable of this kind now; else logs and returns fmi2Error */
 fmi2Status fmw_may_set(const FmwInstance *fi, const char *name, FmwSetKind kind);
 double fmw_time(const FmwInstance *fi);
+/* From a callback about to return fmi2Error: the call changed nothing (bad inputs at a step, a step refused
+   for its work limit), so the instance is not put into the error state and the environment may go on. */
+void fmw_refuse(FmwInstance *fi);
+/* From do_step that sets *terminate or returns fmi2Discard: the step ended (the model's state is) at t,
+   which becomes the FMU's time and fmi2LastSuccessfulTime (default: t + h on terminate, the step's start
+   on a discard). */
+void fmw_step_end(FmwInstance *fi, double t);
 int fmw_is_model_exchange(const FmwInstance *fi);
 const char *fmw_instance_name(const FmwInstance *fi);
 

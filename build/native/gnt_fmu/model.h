@@ -23,8 +23,8 @@
  *
  * ---------------------------------------------------------------------------------------------------
  * Parameter array (layout version GNT_PARAMS_VERSION), read by gnt_model_init. This is the one place the
- * layout is defined; pack_parameters in tests/test_native_mechanics.py packs it from a gnt_fmu Vehicle
- * (a native FMU recipe in fmu_packaging/ would do the same at build time). Raw vehicle-file
+ * layout is defined; pack_parameters in fmu_packaging/native_data.py packs it from a gnt_fmu Vehicle
+ * (the native GNTVehicle.fmu's build does so; tests/test_native_mechanics.py too). Raw vehicle-file
  * values (SI); the derived ModelParameters (axle loads, inertias, drag coefficients) are computed here in
  * C, with the Python's arithmetic, so that a host can change a parameter and re-initialise.
  *

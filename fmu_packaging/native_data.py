@@ -1,0 +1,305 @@
+"""What a native GNTVehicle.fmu fixes at build time, as data: the packed parameter array, the FMU's variables and
+the generated C source that carries both into the binary.
+
+* :func:`pack_parameters` packs a :class:`gnt_fmu.config.Vehicle` into the flat parameter array that
+  ``gnt_model_init`` reads (layout: the comment block of ``build/native/gnt_fmu/model.h``, its one definition).
+  Raw vehicle-file values in SI units; the C side derives the model's parameters (axle loads, inertias, drag
+  coefficients) itself with the Python's arithmetic. A height map enters as the knots and coefficients of the
+  very spline the Python model evaluates (scipy's ``RectBivariateSpline``, kx = ky = 3, s = 0).
+* :func:`gnt_scalars` lists the FMU's variables exactly as the pythonfmu backend registers them
+  (value references, causality, variability, initial, start text); :func:`model_exchange` adds the continuous
+  states and their derivatives of the native backend (names in :func:`state_names`).
+* :func:`vehicle_data_source` writes ``gnt_vehicle_data.c`` (``build/native/gnt_vehicle/gnt_vehicle_data.h``):
+  the value vector of every parameter's default, each FMU parameter's slot, rule and bounds, the vehicle
+  file's validation order, the inputs' bounds and the outputs' direct feedthrough.
+
+Why a generated C source rather than a ``resources/`` file: the binary then needs no file access and no
+parser at run time (no resource location to resolve, nothing to fail at ``fmi2Instantiate``), the data is
+covered by the build tag that versions serialized states, and the constant tables end up in read-only
+memory shared by every instance.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model_description import ModelExchange, Scalar
+
+PARAMS_VERSION = 1                 # GNT_PARAMS_VERSION of model.h
+HEADER = 16                        # GNT_P_HEADER
+LUGRE_N = 6                        # GNT_LUGRE_N
+SEGMENT_KEYS = ("a", "b", "L", "Lh", "m", "I", "r", "m_w", "I_w", "Cd", "A")   # then terrain.mu_rr[i]
+SEGMENT_N = len(SEGMENT_KEYS) + 1  # GNT_P_SEGMENT
+AREA_N = 5 + LUGRE_N               # GNT_AREA_N
+FRICTION_CODES = {"rolling": 0, "lugre": 1}
+# header slots (model.h) of the vehicle-file keys that are FMU parameters
+HEADER_SLOTS = {"environment.g": 6, "environment.rho_air": 7, "terrain.slope[0]": 8, "terrain.slope[1]": 9,
+                "model.v_eps_roll": 11, "model.v_eps_drag": 12, "model.omega_eps_brake": 13,
+                "model.jackknife_limit": 14}
+LUGRE_FILE_KEYS = ("mu_s", "mu_c", "v_s_m_s", "sigma0_per_m", "sigma1_s_per_m", "sigma2_s_per_m")
+RULES = {"": 0, "finite": 1, "> 0": 2, ">= 0": 3}          # GNT_RULE_* of gnt_vehicle_data.h
+CHECK_LUGRE_ORDER = -1
+
+
+# ------------------------------------------------------------------------------ the packed parameter array
+def height_spline(vehicle):
+    """(tx, ty, c) of the vehicle's height-map spline, or None for a plane (the model's own spline)."""
+    from gnt_fmu.terrain import HeightField
+
+    height = HeightField.from_spec(vehicle.terrain)
+    if height.is_plane:
+        return None
+    tx, ty, c = height._spline.tck[:3]
+    assert tuple(height._spline.degrees) == (3, 3)
+    return np.asarray(tx, float), np.asarray(ty, float), np.asarray(c, float)
+
+
+def layout_sizes(n_segments: int, n_areas: int, ntx: int = 0, nty: int = 0) -> int:
+    """Length of the parameter array (as gnt_param_count)."""
+    size = HEADER + LUGRE_N + SEGMENT_N * n_segments + AREA_N * n_areas
+    if ntx:
+        size += ntx + nty + (ntx - 4) * (nty - 4)
+    return size
+
+
+def pack_parameters(vehicle) -> np.ndarray:
+    """The parameter array of ``vehicle`` (model.h)."""
+    terrain, opts, env = vehicle.terrain, vehicle.options, vehicle.environment
+    spline = height_spline(vehicle)
+    ntx, nty = (len(spline[0]), len(spline[1])) if spline is not None else (0, 0)
+    header = [PARAMS_VERSION, len(vehicle.segments), FRICTION_CODES[opts.friction_model], len(terrain.areas),
+              ntx, nty, env.g, env.rho_air, terrain.slope[0], terrain.slope[1], terrain.smoothing,
+              opts.v_eps_roll, opts.v_eps_drag, opts.omega_eps_brake, opts.jackknife_limit, 0.0]
+    assert len(header) == HEADER
+    values = header + list(terrain.lugre.as_tuple())
+    for i, seg in enumerate(vehicle.segments):
+        values += [getattr(seg, key) for key in SEGMENT_KEYS] + [terrain.mu_rr[i]]
+    for area in terrain.areas:
+        values += [area.mu_rr, area.x[0], area.x[1], area.y[0], area.y[1], *area.lugre.as_tuple()]
+    if spline is not None:
+        values += list(spline[0]) + list(spline[1]) + list(spline[2])
+    out = np.array(values, dtype=float)
+    assert out.size == layout_sizes(len(vehicle.segments), len(terrain.areas), ntx, nty)
+    return out
+
+
+# ------------------------------------------------------------------------------ FMU parameters and slots
+def parameter_slots(n_segments: int, n_packed: int, slip: bool) -> dict[str, int]:
+    """Slot of every FMU parameter in the value vector (the packed array, then the FMU-only settings)."""
+    slots = dict(HEADER_SLOTS)
+    for i in range(n_segments):
+        base = HEADER + LUGRE_N + SEGMENT_N * i
+        slots.update((f"segment[{i}].{key}", base + SEGMENT_KEYS.index(key)) for key in SEGMENT_KEYS
+                     if key not in ("L", "Lh"))               # the hitch geometry is structural
+        slots[f"terrain.mu_rr[{i}]"] = base + len(SEGMENT_KEYS)
+    if slip:
+        slots.update((f"terrain.lugre.{key}", HEADER + k) for k, key in enumerate(LUGRE_FILE_KEYS))
+    extra = ["initial.x", "initial.y", *(f"initial.psi[{i}]" for i in range(n_segments)), "initial.omega_r0",
+             "initial.omega_l0", "integrator.rtol", "integrator.atol"]
+    slots.update((name, n_packed + k) for k, name in enumerate(extra))
+    return slots
+
+
+def check_order(n_segments: int, slip: bool) -> list[str]:
+    """The FMU parameters in the order ``vehicle_from_dict`` checks their keys (so the messages come in the
+    Python backend's order); ``""`` marks the LuGre rule mu_c <= mu_s of ``terrain.lugre``."""
+    from gnt_fmu import keys
+
+    order = [f"segment[{i}].{key}" for i in range(n_segments) for key in keys.SEGMENT
+             if key in keys.SEGMENT_PARAMETERS]
+    order += ["environment.g", "environment.rho_air"]
+    if slip:
+        order += [f"terrain.lugre.{key}" for key in LUGRE_FILE_KEYS]
+    order += [""]
+    order += [f"terrain.mu_rr[{i}]" for i in range(n_segments)] + ["terrain.slope[0]", "terrain.slope[1]"]
+    order += ["initial.x", "initial.y", "initial.omega_r0", "initial.omega_l0"]
+    order += [f"initial.psi[{i}]" for i in range(n_segments)]
+    order += [f"model.{name}" for name in ("v_eps_roll", "omega_eps_brake", "v_eps_drag", "jackknife_limit")]
+    return order
+
+
+def parameter_rules(n_segments: int, slip: bool) -> dict[str, str]:
+    """The rule of each FMU parameter's key (gnt_fmu/keys.py); the integrator's are checked apart."""
+    from gnt_fmu import keys
+
+    rules = {f"segment[{i}].{key}": keys.SEGMENT[key].rule for i in range(n_segments)
+             for key in keys.SEGMENT_PARAMETERS}
+    rules.update((f"environment.{key}", k.rule) for key, k in keys.ENVIRONMENT.items())
+    rules.update((f"terrain.mu_rr[{i}]", keys.TERRAIN["mu_rr"].rule) for i in range(n_segments))
+    rules.update((f"terrain.slope[{k}]", keys.TERRAIN["slope"].rule) for k in range(2))
+    rules.update((f"initial.{axis}", keys.INITIAL[axis].rule) for axis in ("x", "y", "omega_r0", "omega_l0"))
+    rules.update((f"initial.psi[{i}]", keys.INITIAL["psi"].rule) for i in range(n_segments))
+    rules.update((f"model.{key}", k.rule) for key, k in keys.MODEL.items())
+    if slip:
+        rules.update((f"terrain.lugre.{key}", k.rule) for key, k in keys.LUGRE.items())
+    return rules
+
+
+# ------------------------------------------------------------------------------ the FMU's variables
+def _start_text(value: float) -> str:
+    """pythonfmu's text of a Real start value (``f"{value:.16g}"``), so both backends write the same."""
+    return f"{value:.16g}"
+
+
+def gnt_scalars(raw: dict, n_segments: int, slip: bool) -> list[Scalar]:
+    """The FMU's variables in value-reference order, as :class:`fmu_packaging.slave_base.ProjectSlave`
+    registers them for the GNT slave: the inputs (start 0), the outputs (calculated), the parameters (fixed,
+    exact, start = the file's value). ``raw``: the vehicle as :func:`gnt_fmu.config.vehicle_to_dict` gives it,
+    with its ``integrator`` table."""
+    from gnt_fmu.variables import INPUTS, output_variables, parameter_variables
+    from gnt_kit.config_files import get_key_path
+
+    scalars = [Scalar(v.name, vr, "Real", "input", "continuous", None, _start_text(0.0), v.description)
+               for vr, v in enumerate(INPUTS)]
+    for name in output_variables(n_segments, slip):
+        scalars.append(Scalar(name, len(scalars), "Real", "output", "continuous", "calculated"))
+    for var in parameter_variables(n_segments, slip):
+        value = float(get_key_path(raw, var.name))
+        scalars.append(Scalar(var.name, len(scalars), "Real", "parameter", "fixed", "exact", _start_text(value),
+                              var.description))
+    return scalars
+
+
+@dataclass(frozen=True)
+class StateName:
+    name: str          # the state's variable name, e.g. "state.psi[1]"
+    unit: str
+    der_unit: str
+    description: str
+
+
+def state_names(n_segments: int, slip: bool) -> list[StateName]:
+    """The continuous states of the native FMU's Model Exchange interface, in state-vector order
+    (``gnt_fmu.model.GNTModel`` / ``gnt_fmu.slip.SlipGNTModel``; model.h)."""
+    n = n_segments
+    names = [StateName("state.x", "m", "m/s", "x of the tractor axle midpoint"),
+             StateName("state.y", "m", "m/s", "y of the tractor axle midpoint")]
+    names += [StateName(f"state.psi[{i}]", "rad", "rad/s", f"heading of segment {i}") for i in range(n)]
+    for i in reversed(range(n)):                           # eq. 4.32 order: segment N first, right then left
+        names += [StateName(f"state.phi_{side}[{i}]", "rad", "rad/s", f"{word} wheel spin angle of segment {i}")
+                  for side, word in (("r", "right"), ("l", "left"))]
+    if not slip:
+        names += [StateName(f"state.omega_{side}0", "rad/s", "rad/s2", f"{word} tractor wheel spin rate (nu)")
+                  for side, word in (("r", "right"), ("l", "left"))]
+    else:
+        names += [StateName(f"state.nu_{side}", "rad/s", "rad/s2", f"tractor twist as the {word} equivalent "
+                            "rolling speed (v0 +- b0 w0)/r0") for side, word in (("r", "right"), ("l", "left"))]
+        names += [StateName(f"state.omega_{side}[{i}]", "rad/s", "rad/s2", f"{word} wheel spin rate of segment {i}")
+                  for i in range(n) for side, word in (("r", "right"), ("l", "left"))]
+        names += [StateName(f"state.z_{side}[{i}]", "m", "m/s", f"LuGre bristle deflection, {word} wheel of "
+                            f"segment {i}") for i in range(n) for side, word in (("r", "right"), ("l", "left"))]
+    energies = ["E_mech", "E_regen", "E_drag", "E_roll", "E_brake", "E_grav"] + (["E_slip", "E_bristle"] if slip else [])
+    names += [StateName(f"state.{e}", "J", "W", f"energy integral {e}") for e in energies]
+    return names
+
+
+def model_exchange(first_vr: int, n_segments: int, slip: bool) -> tuple[ModelExchange, dict]:
+    """The ``<ModelExchange>`` declaration (states from ``first_vr`` on, then their derivatives) and the
+    :class:`gnt_kit.variables.Variable` of each (units, descriptions) for the model-description writer."""
+    from gnt_kit.variables import Variable
+
+    names = state_names(n_segments, slip)
+    n_states = len(names)
+    states, derivatives, variables = [], [], {}
+    for k, s in enumerate(names):
+        states.append(Scalar(s.name, first_vr + k, "Real", "local", "continuous", "calculated",
+                             description=f"continuous state: {s.description}"))
+        variables[s.name] = Variable(s.name, s.unit, f"continuous state: {s.description}")
+    for k, s in enumerate(names):
+        der = f"der({s.name})"
+        # the 1-based index of its state: states follow the scalars of the Python backend
+        derivatives.append(Scalar(der, first_vr + n_states + k, "Real", "local", "continuous", "calculated",
+                                  description=f"time derivative of {s.name}", derivative=first_vr + k + 1))
+        variables[der] = Variable(der, s.der_unit, f"time derivative of {s.name}")
+    return ModelExchange(tuple(states), tuple(derivatives), event_indicators=1 if n_segments > 1 else 0), variables
+
+
+# ------------------------------------------------------------------------------ the generated C source
+def _c_double(value: float) -> str:
+    if math.isinf(value):
+        return "HUGE_VAL" if value > 0 else "-HUGE_VAL"
+    return repr(float(value))
+
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _rows(items, per_line: int = 4, indent: str = "    ") -> str:
+    items = list(items)
+    return "\n".join(indent + ", ".join(items[k:k + per_line]) + "," for k in range(0, len(items), per_line))
+
+
+def value_vector(vehicle, raw: dict) -> np.ndarray:
+    """Every parameter's default: the packed array, then initial state and integrator settings."""
+    init = vehicle.initial
+    extra = [init.x, init.y, *init.psi, init.omega_r0, init.omega_l0, raw["integrator"]["rtol"],
+             raw["integrator"]["atol"]]
+    return np.concatenate([pack_parameters(vehicle), np.array(extra, dtype=float)])
+
+
+def vehicle_data_source(vehicle, raw: dict, scalars: list[Scalar], n_states: int, variables: dict) -> str:
+    """``gnt_vehicle_data.c`` of one vehicle: the ``gnt_vehicle_data`` record of gnt_vehicle_data.h."""
+    from gnt_fmu.variables import INPUTS
+
+    n = len(vehicle.segments)
+    slip = vehicle.options.friction_model == "lugre"
+    values = value_vector(vehicle, raw)
+    n_packed = values.size - (n + 6)
+    slots = parameter_slots(n, n_packed, slip)
+    rules = parameter_rules(n, slip)
+    params = [sc for sc in scalars if sc.causality == "parameter"]
+    outputs = [sc for sc in scalars if sc.causality == "output"]
+    index = {sc.name: k for k, sc in enumerate(params)}
+    assert set(slots) == set(index), set(slots) ^ set(index)
+    input_bit = {v.name: 1 << k for k, v in enumerate(INPUTS)}
+    depends = [sum(input_bit[name] for name in variables[sc.name].depends_on) for sc in outputs]
+    order = [CHECK_LUGRE_ORDER if name == "" else index[name] for name in check_order(n, slip)]
+    param_rows = []
+    for sc in params:
+        var = variables[sc.name]
+        param_rows.append(f"    {{{_c_string(sc.name)}, {_c_string(var.unit)}, {slots[sc.name]}, "
+                          f"{RULES[rules.get(sc.name, '')]}, {_c_double(var.min)}, {_c_double(var.max)}}},")
+    input_rows = [f"    {{{_c_string(v.name)}, {_c_string(v.unit)}, {_c_double(v.min)}, {_c_double(v.max)}}},"
+                  for v in INPUTS]
+    return f"""/* Generated by fmu_packaging/native_data.py for {vehicle.name or 'a vehicle'}: do not edit. */
+#include <math.h>
+
+#include "gnt_vehicle_data.h"
+
+static const double DEFAULTS[{values.size}] = {{
+{_rows(map(_c_double, values))}
+}};
+
+static const gnt_parameter_info PARAMETERS[{len(params)}] = {{
+{chr(10).join(param_rows)}
+}};
+
+static const int CHECK_ORDER[{len(order)}] = {{
+{_rows(map(str, order), 16)}
+}};
+
+static const gnt_input_info INPUTS[6] = {{
+{chr(10).join(input_rows)}
+}};
+
+static const char *const OUTPUT_NAMES[{len(outputs)}] = {{
+{_rows((_c_string(sc.name) for sc in outputs), 8)}
+}};
+
+static const unsigned char OUTPUT_DEPENDS[{len(outputs)}] = {{
+{_rows(map(str, depends), 16)}
+}};
+
+const gnt_vehicle_data_t gnt_vehicle_data = {{
+    {n}, {FRICTION_CODES[vehicle.options.friction_model]}, {n_states}, {len(outputs)},
+    {n_packed}, {values.size}, DEFAULTS,
+    {slots["initial.x"]}, {slots["integrator.rtol"]}, {slots["integrator.atol"]}, {HEADER}, {HEADER + 1},
+    {len(params)}, PARAMETERS,
+    {len(order)}, CHECK_ORDER,
+    INPUTS, OUTPUT_NAMES, OUTPUT_DEPENDS,
+    {outputs[0].vr}u, {params[0].vr}u, {len(scalars)}u, {len(scalars) + n_states}u
+}};
+"""
