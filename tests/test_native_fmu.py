@@ -726,7 +726,7 @@ def test_win64_dll_under_wine_equals_linux64(unzipped, tmp_path):
 
     host_c = ROOT / "build" / "native" / "gnt_vehicle" / "host.c"
     args = host_arguments(unzipped)
-    linux_host = nt.compile_native([host_c], [nt.FMI2_INCLUDE], "linux64", tmp_path / "host", shared=False,
+    linux_host = nt.compile_native([host_c], [nt.FMI2_INCLUDE, nt.FMI2_DIR], "linux64", tmp_path / "host", shared=False,
                                    exports=None, libs=["dl"])
     linux = subprocess.run([str(linux_host), str(unzipped / "binaries" / "linux64" / "GNTVehicle.so"), *args],
                            capture_output=True, text=True, timeout=120)
@@ -736,7 +736,7 @@ def test_win64_dll_under_wine_equals_linux64(unzipped, tmp_path):
     if wine is None:
         pytest.skip("no 64-bit wine (its loader with x86_64-unix/ntdll.so and x86_64-windows/ucrtbase.dll): "
                     "scripts/setup-native.sh installs Debian's wine64")
-    windows_host = nt.compile_native([host_c], [nt.FMI2_INCLUDE], "win64", tmp_path / "host.exe", shared=False,
+    windows_host = nt.compile_native([host_c], [nt.FMI2_INCLUDE, nt.FMI2_DIR], "win64", tmp_path / "host.exe", shared=False,
                                      exports=None)
     shutil.copy2(unzipped / "binaries" / "win64" / "GNTVehicle.dll", tmp_path / "GNTVehicle.dll")
     env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "WINEPREFIX": str(tmp_path / "wineprefix"),

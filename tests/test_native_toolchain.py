@@ -242,7 +242,7 @@ def numbers_agree(a: str, b: str, tol=1e-12):
 
 
 def test_windows_host_under_wine_equals_linux_host(zig, so, dll, tmp_path):
-    linux_host = nt.compile_native([EXAMPLE / "host.c"], [nt.FMI2_INCLUDE], "linux64", tmp_path / "host",
+    linux_host = nt.compile_native([EXAMPLE / "host.c"], [nt.FMI2_INCLUDE, nt.FMI2_DIR], "linux64", tmp_path / "host",
                                    shared=False, exports=None, libs=["dl"], zig=zig)
     linux = subprocess.run([str(linux_host), str(so), GUID], capture_output=True, text=True, timeout=120)
     assert linux.returncode == 0, linux.stderr
@@ -255,7 +255,7 @@ def test_windows_host_under_wine_equals_linux_host(zig, so, dll, tmp_path):
     if wine is None:
         pytest.skip("no 64-bit wine (its loader with x86_64-unix/ntdll.so and x86_64-windows/ucrtbase.dll): "
                     "scripts/setup-native.sh installs Debian's wine64")
-    windows_host = nt.compile_native([EXAMPLE / "host.c"], [nt.FMI2_INCLUDE], "win64", tmp_path / "host.exe",
+    windows_host = nt.compile_native([EXAMPLE / "host.c"], [nt.FMI2_INCLUDE, nt.FMI2_DIR], "win64", tmp_path / "host.exe",
                                      shared=False, exports=None, zig=zig)
     imports = {n.lower() for n in re.findall(r"DLL Name:\s*(\S+)", pe_dump(windows_host))}
     assert all(n == "kernel32.dll" or n.startswith("api-ms-win-crt-") for n in imports), imports

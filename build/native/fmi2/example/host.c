@@ -5,50 +5,7 @@
    rounding: the test compares them.
 
      host <library> <guid> */
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-
-#include "fmi2FunctionTypes.h"
-
-#ifdef _WIN32
-#include <windows.h>
-static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
-static void *symbol(void *lib, const char *name) { return (void *)GetProcAddress((HMODULE)lib, name); }
-#else
-#include <dlfcn.h>
-static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-static void *symbol(void *lib, const char *name) { return dlsym(lib, name); }
-#endif
-
-static int errors_logged;
-
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
-                   fmi2String message, ...) {
-    va_list ap;
-    (void)env;
-    if (status == fmi2Error) errors_logged++;
-    fprintf(stderr, "[%s %d %s] ", name ? name : "?", (int)status, category ? category : "?");
-    va_start(ap, message);
-    vfprintf(stderr, message, ap);
-    va_end(ap);
-    fputc('\n', stderr);
-}
-
-#define LOAD(type, var, name)                                                   \
-    type *var;                                                                  \
-    do {                                                                        \
-        void *p = symbol(lib, name);                                            \
-        if (!p) { fprintf(stderr, "missing %s\n", name); return 2; }           \
-        memcpy(&var, &p, sizeof p);                                             \
-    } while (0)
-
-#define CHECK(call)                                                             \
-    do {                                                                        \
-        fmi2Status s_ = (call);                                                 \
-        if (s_ != fmi2OK) { fprintf(stderr, "%s -> %d\n", #call, (int)s_); return 3; } \
-    } while (0)
+#include "fmw_test_host.h"
 
 enum { VR_X = 1, VR_V = 3, VR_ZETA = 6, VR_F = 7, VR_ENERGY = 8 };
 
