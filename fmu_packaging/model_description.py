@@ -87,6 +87,30 @@ class ModelExchange:
     directional_derivatives: bool = False
 
 
+def start_text(value: float) -> str:
+    """pythonfmu's text of a Real start value (``f"{value:.16g}"``), so both backends write the same."""
+    return f"{float(value):.16g}"
+
+
+def slave_scalars(inputs=(), outputs=(), booleans=(), integers=(), parameters=(), start=None) -> list[Scalar]:
+    """The variables of a project FMU in value-reference order: what
+    :meth:`fmu_packaging.slave_base.ProjectSlave._register_all` registers and the native builds declare (the
+    one definition of the order). ``inputs``, ``outputs``, ``parameters``: Variables (an output may be a
+    name); ``booleans``, ``integers``: (name, text) outputs; ``start(name)``: a parameter's start value."""
+    scalars = [Scalar(v.name, vr, "Real", "input", "continuous", None, start_text(0.0), v.description)
+               for vr, v in enumerate(inputs)]
+    for v in outputs:
+        scalars.append(Scalar(v if isinstance(v, str) else v.name, len(scalars), "Real", "output", "continuous",
+                              "calculated"))
+    for kind, named in (("Boolean", booleans), ("Integer", integers)):
+        scalars += [Scalar(name, len(scalars) + k, kind, "output", "discrete", "calculated")
+                    for k, (name, _) in enumerate(named)]
+    for var in parameters:
+        scalars.append(Scalar(var.name, len(scalars), "Real", "parameter", "fixed", "exact",
+                              start_text(start(var.name)), var.description))
+    return scalars
+
+
 def scalars_from_xml(xml_text: bytes) -> list[Scalar]:
     """The ScalarVariables of a model description (pythonfmu's, before :func:`describe` completes it)."""
     out = []

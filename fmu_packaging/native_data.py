@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model_description import ModelExchange, Scalar
+from .model_description import ModelExchange, Scalar, slave_scalars
 
 PARAMS_VERSION = 1                 # GNT_PARAMS_VERSION of model.h
 HEADER = 16                        # GNT_P_HEADER
@@ -138,28 +138,15 @@ def parameter_rules(n_segments: int, slip: bool) -> dict[str, str]:
 
 
 # ------------------------------------------------------------------------------ the FMU's variables
-def _start_text(value: float) -> str:
-    """pythonfmu's text of a Real start value (``f"{value:.16g}"``), so both backends write the same."""
-    return f"{value:.16g}"
-
-
 def gnt_scalars(raw: dict, n_segments: int, slip: bool) -> list[Scalar]:
-    """The FMU's variables in value-reference order, as :class:`fmu_packaging.slave_base.ProjectSlave`
-    registers them for the GNT slave: the inputs (start 0), the outputs (calculated), the parameters (fixed,
-    exact, start = the file's value). ``raw``: the vehicle as :func:`gnt_fmu.config.vehicle_to_dict` gives it,
-    with its ``integrator`` table."""
+    """The FMU's variables in value-reference order, as the pythonfmu backend registers them for the GNT slave
+    (:func:`fmu_packaging.model_description.slave_scalars`). ``raw``: the vehicle as
+    :func:`gnt_fmu.config.vehicle_to_dict` gives it, with its ``integrator`` table."""
     from gnt_fmu.variables import INPUTS, output_variables, parameter_variables
     from gnt_kit.config_files import get_key_path
 
-    scalars = [Scalar(v.name, vr, "Real", "input", "continuous", None, _start_text(0.0), v.description)
-               for vr, v in enumerate(INPUTS)]
-    for name in output_variables(n_segments, slip):
-        scalars.append(Scalar(name, len(scalars), "Real", "output", "continuous", "calculated"))
-    for var in parameter_variables(n_segments, slip):
-        value = float(get_key_path(raw, var.name))
-        scalars.append(Scalar(var.name, len(scalars), "Real", "parameter", "fixed", "exact", _start_text(value),
-                              var.description))
-    return scalars
+    return slave_scalars(INPUTS, list(output_variables(n_segments, slip)), (), (),
+                         parameter_variables(n_segments, slip), lambda name: float(get_key_path(raw, name)))
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,8 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from gnt_kit.config_files import get_key_path, set_key_path
 
+from .model_description import slave_scalars
+
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
 STATUS_VR, TERMINATED_VR, TIME_VR = 0x7FFFFFF0, 0x7FFFFFF1, 0x7FFFFFF2   # private, see module doc
 STATE_HEADER = b"gnt-fmu state 1 "      # serialized FMU states start with it (the shim checks it too)
@@ -118,19 +120,16 @@ class ProjectSlave(Fmi2Slave):
 
     def _register_all(self, inputs=(), outputs=(), booleans=(), integers=(), parameters=()) -> None:
         """Register inputs and Real outputs (Variables), Boolean and Integer outputs ((name, text)),
-        and parameters (Variables whose start comes from the configuration's key path)."""
-        for v in inputs:
-            self._register(v.name, "input", start=0.0, description=v.description, declared=v)
-        for v in outputs:
-            self._register(v if isinstance(v, str) else v.name, "output",
-                           declared=None if isinstance(v, str) else v)
-        for name, _ in booleans:
-            self._register(name, "output", kind="boolean")
-        for name, _ in integers:
-            self._register(name, "output", kind="integer")
-        for var in parameters:
-            self._register(var.name, "parameter", start=self._parameter_start(var.name), description=var.description,
-                           declared=var)
+        and parameters (Variables whose start comes from the configuration's key path), in the order of
+        :func:`fmu_packaging.model_description.slave_scalars` (the native builds declare the same)."""
+        declared = {v.name: v for v in (*inputs, *parameters)}
+        declared.update((v.name, v) for v in outputs if not isinstance(v, str))
+        for sc in slave_scalars(inputs, outputs, booleans, integers, parameters, self._parameter_start):
+            start = 0.0 if sc.causality == "input" else (
+                self._parameter_start(sc.name) if sc.causality == "parameter" else None)
+            vr = self._register(sc.name, sc.causality, kind=sc.type.lower(), start=start,
+                                description=sc.description or None, declared=declared.get(sc.name))
+            assert vr == sc.vr, (sc.name, vr, sc.vr)
 
     def _bound_problems(self, vrs) -> list[str]:
         """Every value of ``vrs`` that is not finite or lies beyond its declared bounds, as 'name = value: rule'."""
