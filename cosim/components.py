@@ -1,21 +1,30 @@
 """The FMU instances of a co-simulation: instantiation, the FMI calls the master makes, closing.
 
-Every FMI call goes through :meth:`Component.call`, so that a failing FMU
-(Discard, Error, Fatal) becomes one :class:`FMUFailure` naming the FMU, the
-time and the end of its log, and so that the wall time spent inside each FMU
-is counted (``busy_s``, reported per FMU by the master).
+Every FMI call is guarded, so that a failing FMU (Discard, Error, Fatal)
+becomes one :class:`FMUFailure` naming the FMU, the time and the end of its
+log, and the wall time spent inside each FMU is counted (``busy_s``, reported
+per FMU by the master). Set-up calls go through :meth:`Component.call` (FMPy's
+wrappers); the calls of every communication step (:meth:`Component.set_inputs`,
+:meth:`Component.do_step`, :meth:`Component.read_into`) call the FMU's
+functions directly with value-reference and value buffers prepared once, one
+call per FMU, step and type, because FMPy's wrappers build new ctypes arrays
+and lists on every call (about 10 us of Python a call, more than a native
+FMU's whole step).
 """
 from __future__ import annotations
 
+import ctypes
 import shutil
 import time as _time
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Component, fmi2Integer, fmi2Real,
+                       fmi2ValueReference)
 
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -82,6 +91,79 @@ class Component:
     def set_reals(self, values: dict) -> None:
         self.fmu.setReal([self.vr[n] for n in values], list(values.values()))
 
+    # ------------------------------------------------ the calls of a communication step
+    def prepare(self, row: np.ndarray, offset: int, inputs: list[str]) -> np.ndarray:
+        """Bind the step calls: outputs are read into ``row[offset:offset + len(columns)]`` (Booleans and
+        Integers as floats, after the Reals), ``inputs`` (names) are set from the returned array (fill it,
+        then :meth:`set_inputs`). ``row`` must stay the same array (its buffer is bound)."""
+        dll = self.fmu.dll
+        functions = {"fmi2SetReal": fmi2Real, "fmi2GetReal": fmi2Real, "fmi2GetBoolean": fmi2Boolean,
+                     "fmi2GetInteger": fmi2Integer}
+        self._raw = {}
+        for fname, ctype in functions.items():
+            f = getattr(dll, fname)
+            f.argtypes = [fmi2Component, ctypes.POINTER(fmi2ValueReference), ctypes.c_size_t, ctypes.POINTER(ctype)]
+            f.restype = ctypes.c_int
+            self._raw[fname] = f
+        step = dll.fmi2DoStep
+        step.argtypes, step.restype = [fmi2Component, fmi2Real, fmi2Real, fmi2Boolean], ctypes.c_int
+        self._raw["fmi2DoStep"] = step
+        self._c = self.fmu.component
+        n_real, n_bool, n_int = len(self.real_out), len(self.bool_out), len(self.int_out)
+        self._out_real = (offset, n_real, (fmi2ValueReference * n_real)(*self._real_vrs),
+                          ctypes.cast(row.ctypes.data + 8 * offset, ctypes.POINTER(fmi2Real)))
+        self._out_bool = self._discrete(row, offset + n_real, self._bool_vrs, fmi2Boolean)
+        self._out_int = self._discrete(row, offset + n_real + n_bool, self._int_vrs, fmi2Integer)
+        self._in_vrs = (fmi2ValueReference * len(inputs))(*(self.vr[n] for n in inputs))
+        self._in_values = (fmi2Real * len(inputs))()
+        self._n_in = len(inputs)
+        assert n_real + n_bool + n_int == len(self.columns)
+        return np.frombuffer(self._in_values, dtype=np.float64) if inputs else np.zeros(0)
+
+    @staticmethod
+    def _discrete(row, offset, vrs, ctype):
+        """(row slice, vr array, value buffer, its numpy view) of the Boolean or Integer outputs, or None."""
+        if not vrs:
+            return None
+        buffer = (ctype * len(vrs))()
+        return row[offset:offset + len(vrs)], (fmi2ValueReference * len(vrs))(*vrs), buffer, np.frombuffer(
+            buffer, dtype=np.int32)
+
+    def _check(self, status: int, t: float, what: str) -> None:
+        if status > 1:
+            raise FMUFailure(f"{self.name} FMU failed at t = {t:.6g} s: {what} returned "
+                             f"{STATUS[status] if 0 <= status < len(STATUS) else status}. FMU log: {_log_tail(self.log)}")
+
+    def set_inputs(self, t: float) -> None:
+        """fmi2SetReal of every input from the array :meth:`prepare` returned."""
+        if self._n_in:
+            start = _time.perf_counter()
+            status = self._raw["fmi2SetReal"](self._c, self._in_vrs, self._n_in, self._in_values)
+            self.busy_s += _time.perf_counter() - start
+            self._check(status, t, "fmi2SetReal")
+
+    def do_step(self, t: float, h: float) -> None:
+        start = _time.perf_counter()
+        status = self._raw["fmi2DoStep"](self._c, t, h, 1)
+        self.busy_s += _time.perf_counter() - start
+        self._check(status, t, "fmi2DoStep")
+
+    def read_into(self, t: float) -> None:
+        """Every output at time ``t`` into the row bound by :meth:`prepare`."""
+        start = _time.perf_counter()
+        _, n, vrs, target = self._out_real
+        status = self._raw["fmi2GetReal"](self._c, vrs, n, target)
+        self.busy_s += _time.perf_counter() - start
+        self._check(status, t, "fmi2GetReal")
+        for what, kind in (("fmi2GetBoolean", self._out_bool), ("fmi2GetInteger", self._out_int)):
+            if kind is not None:
+                view, kvrs, buffer, values = kind
+                start = _time.perf_counter()
+                status = self._raw[what](self._c, kvrs, len(values), buffer)
+                self.busy_s += _time.perf_counter() - start
+                self._check(status, t, what)
+                view[:] = values
+
     def call(self, t: float, what: str, function, *args, **kwargs):
         """``function(*args, **kwargs)``, an FMI call at time ``t``: a failure status raises
         :class:`FMUFailure` (``what`` names the call in its message); the time spent counts in ``busy_s``."""
@@ -94,13 +176,6 @@ class Component:
         finally:
             self.busy_s += _time.perf_counter() - start
 
-    def read(self, t: float) -> dict:
-        """Every output at time ``t`` (a guarded fmi2GetReal / GetBoolean / GetInteger)."""
-        return self.call(t, "fmi2GetReal", self.outputs)
-
-    def do_step(self, t: float, h: float) -> None:
-        self.call(t, "fmi2DoStep", self.fmu.doStep, currentCommunicationPoint=t, communicationStepSize=h)
-
     def close(self) -> None:
         try:
             self.fmu.terminate()
@@ -108,11 +183,6 @@ class Component:
         except Exception:  # noqa: BLE001 - closing after a failure must not hide the failure
             pass
         shutil.rmtree(self.unzipped, ignore_errors=True)
-
-
-def read_all(components: dict[str, Component], t: float) -> dict[str, dict]:
-    """Every FMU's outputs at time ``t``: FMU name -> {output -> value}."""
-    return {name: comp.read(t) for name, comp in components.items()}
 
 
 @contextmanager

@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .components import STATUS, Component, FMUFailure, instantiated, recording_callbacks
-from .coupling import CONNECTIONS, EXTRAPOLATED, ORDER, initialize, scheme
+from .coupling import CONNECTIONS, EXTRAPOLATED, ORDER, Wiring, initialize, scheme
 from .progress import Progress
-from .recorder import ResultsRecorder, flatten
+from .recorder import ResultsRecorder
 
 # the master's own names, and those that tests, examples and cosim.ssp import from here
 __all__ = ["run", "build_fmu", "build_fmus", "RunResult", "FMUFailure", "Component", "recording_callbacks",
@@ -79,30 +79,37 @@ def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = Tru
     start_wall = _time.perf_counter()
     try:
         with instantiated(fmus, ORDER) as components:
-            outputs = initialize(components, scenario.t_end, parameters)
-            coupled = scheme(coupling or scenario.coupling, outputs, iterations, iteration_tol)
-            return _steps(scenario, components, outputs, coupled, h, results_csv, progress, start_wall)
+            wiring = Wiring(components)
+            initialize(wiring, scenario.t_end, parameters)
+            coupled = scheme(coupling or scenario.coupling, wiring, iterations, iteration_tol)
+            return _steps(scenario, wiring, coupled, h, results_csv, progress, start_wall)
     except FMUFailure as exc:        # instantiation or initialization: nothing recorded yet
         return RunResult(False, str(exc), 0.0, {}, {}, _time.perf_counter() - start_wall, 0)
 
 
-def _steps(scenario, components, outputs, coupled, h, results_csv, progress, start_wall) -> RunResult:
+PROGRESS_EVERY_STEPS = 64            # the progress bar looks at the clock this often
+
+
+def _steps(scenario, wiring: Wiring, coupled, h, results_csv, progress, start_wall) -> RunResult:
     """The communication steps from the initialized FMUs, each recorded; stops at an FMU's failure."""
-    initial = flatten(outputs)
+    initial = wiring.values()
     n_steps = int(round(scenario.t_end / h))
     show = Progress(scenario.t_end, progress)
-    with ResultsRecorder(results_csv, components, scenario.output_interval, h, n_steps) as recorder:
-        recorder.write(0.0, outputs)
+    step, row = coupled.step, wiring.row
+    with ResultsRecorder(results_csv, wiring.columns, scenario.output_interval, h, n_steps) as recorder:
+        recorder.write(0.0, row)
         for k in range(n_steps):
             t = k * h
             try:
-                outputs = coupled.step(components, outputs, t, h)
+                step(t, h)
             except FMUFailure as exc:    # the outputs are still those at t: record them, then stop
-                recorder.stopped(t, outputs)
-                return RunResult(False, str(exc), t, flatten(outputs), initial,
+                recorder.stopped(t, coupled.at_start)
+                return RunResult(False, str(exc), t, wiring.values(coupled.at_start), initial,
                                  _time.perf_counter() - start_wall, k)
-            recorder.sample(k + 1, outputs)
-            show((k + 1) * h)
+            recorder.sample(k + 1, row)
+            if k % PROGRESS_EVERY_STEPS == 0:
+                show((k + 1) * h)
     show(n_steps * h, done=True)
-    return RunResult(True, "completed", n_steps * h, flatten(outputs), initial, _time.perf_counter() - start_wall,
-                     n_steps, coupled.iterations_used, {name: comp.busy_s for name, comp in components.items()})
+    return RunResult(True, "completed", n_steps * h, wiring.values(), initial, _time.perf_counter() - start_wall,
+                     n_steps, coupled.iterations_used,
+                     {name: comp.busy_s for name, comp in wiring.components.items()})
