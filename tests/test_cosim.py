@@ -207,26 +207,58 @@ def test_bad_scenario_is_reported(tmp_path):
     assert "simulation.coupling = 'magic': must be one of gauss-seidel, jacobi" in proc.stderr
 
 
-def test_ssp_export_runs_in_fmpy_close_to_the_master(short_run, tmp_path):
-    """FMPy's SSP simulator (fixed-step Jacobi, connectors starting at 0) against the master's Jacobi run."""
+def libcosim_position(ssp, t_end: float, step: float) -> tuple[float, float]:
+    """(x0, y0) [m] of the tractor at ``t_end`` when OSP libcosim (libcosimpy) runs the SSP file."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_ssp_file(str(ssp), step_size=int(round(step * 1e9)))   # ns
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    gnt = execution.slave_index_from_instance_name("gnt")
+    vrs = {v.name.decode(): v.reference for v in execution.slave_variables(gnt)}
+    assert execution.simulate_until(int(round(t_end * 1e9)))
+    return tuple(observer.last_real_values(gnt, [vrs["x0"], vrs["y0"]]))
+
+
+TURNING_DRIVER = SHORT_DRIVER.replace("x = [0.0, 3.0, 8.0, 9.0, 12.0]\nspeed_m_s = [0.0, 1.0, 1.0, 0.0, 0.0]",
+                                     "x = [0.0, 3.0, 25.0]\nspeed_m_s = [0.0, 1.0, 1.0]").replace(
+    "[12.0, 2.0]", "[30.0, 6.0]")
+
+
+def test_ssp_export_runs_in_fmpy_and_libcosim_as_the_master(short_run, tmp_path):
+    """The exported system in FMPy's SSP simulator and in OSP libcosim (both fixed-step Jacobi) against the
+    master: the tractor's position at 20 s within 1 mm of the master's Jacobi and Gauss-Seidel runs, on a
+    drive that turns (x and y both move) and does not stop before 20 s (the short run's driver with a longer
+    cycle and route; the short run's vehicle and powertrain FMUs), and the SOC to 1e-7."""
     from dataclasses import replace
 
     from fmpy.ssp.simulation import simulate_ssp
 
     from cosim import master
     from cosim.scenario import load_scenario
+    from cosim.ssp import export_ssp
 
-    ssp = short_run / "system.ssp"
-    assert ssp.is_file()
-    res = simulate_ssp(str(ssp), stop_time=6.0, step_size=0.01)
+    assert (short_run / "system.ssp").is_file()
+    (tmp_path / "driver.toml").write_text(TURNING_DRIVER)
+    scenario = replace(load_scenario(short_run.parent / "scenario.toml"), t_end=20.0, driver=tmp_path / "driver.toml")
     fmus = {"gnt": short_run / "fmus/gnt/GNTVehicle.fmu", "powertrain": short_run / "fmus/powertrain/Powertrain.fmu",
-            "driver": short_run / "fmus/driver/Driver.fmu"}
-    scenario = replace(load_scenario(short_run.parent / "scenario.toml"), t_end=6.0)
-    ours = master.run(scenario, fmus, tmp_path / "jacobi.csv", progress=False, coupling="jacobi")
-    assert ours.completed
-    assert res["gnt.x0"][-1] == pytest.approx(ours.final["gnt.x0"], rel=5e-3)      # 4.5 m after 6 s
-    assert res["powertrain.SOC"][-1] == pytest.approx(ours.final["powertrain.SOC"], rel=1e-5)
-    assert ours.final["gnt.x0"] > 4.0
+            "driver": master.build_fmu("driver", scenario, tmp_path / "driver")}
+    ssp = export_ssp(fmus, tmp_path / "system.ssp")
+    res = simulate_ssp(str(ssp), stop_time=20.0, step_size=0.01)
+    jacobi = master.run(scenario, fmus, tmp_path / "jacobi.csv", progress=False, coupling="jacobi")
+    gauss_seidel = master.run(scenario, fmus, tmp_path / "gs.csv", progress=False)
+    assert jacobi.completed and gauss_seidel.completed
+    ours = [(r.final["gnt.x0"], r.final["gnt.y0"]) for r in (jacobi, gauss_seidel)]
+    theirs = [(res["gnt.x0"][-1], res["gnt.y0"][-1]), libcosim_position(ssp, 20.0, 0.01)]
+    print("tractor at 20 s [m]: master Jacobi, Gauss-Seidel", ours, "FMPy SSP, libcosim", theirs)
+    for x, y in theirs:
+        for x_ref, y_ref in ours:
+            assert math.hypot(x - x_ref, y - y_ref) < 1e-3
+    assert ours[0][0] > 15.0 and ours[0][1] > 1.0                  # it went along the route's turn
+    assert res["powertrain.SOC"][-1] == pytest.approx(jacobi.final["powertrain.SOC"], rel=1e-7)
 
 
 def test_coupling_converges_as_the_step_shrinks(short_run, tmp_path):
