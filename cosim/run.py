@@ -31,8 +31,9 @@ class ScenarioRun:
 
 def run_scenario(scenario, out_dir: str | Path, step: float | None = None, coupling: str | None = None,
                  iterations: int | None = None, progress: bool = True,
-                 fmus: dict | None = None) -> ScenarioRun:
-    """Run ``scenario`` into ``out_dir``; ``fmus`` reuses FMUs built before (else built into out_dir/fmus).
+                 fmus: dict | None = None, backend: str | None = None) -> ScenarioRun:
+    """Run ``scenario`` into ``out_dir``; ``fmus`` reuses FMUs built before (else built into out_dir/fmus,
+    every FMU with ``backend``, "native" or "python"; None: each FMU's default, :data:`cosim.master.BACKEND`).
 
     ``out_dir`` is claimed first (:class:`gnt_kit.result_files.OutputFolder`, returned as ``folder``: it must be
     new, empty or hold only a previous run's files, which are replaced; every
@@ -46,7 +47,7 @@ def run_scenario(scenario, out_dir: str | Path, step: float | None = None, coupl
     folder = OutputFolder(out_dir).claim()
     out = folder.path
     if fmus is None:
-        fmus = master.build_fmus(scenario, out / "fmus")
+        fmus = master.build_fmus(scenario, out / "fmus", dict.fromkeys(master.ORDER, backend) if backend else None)
         folder.add(*fmus.values())
         folder.add(export_ssp(fmus, out / "system.ssp"))   # the same loop for SSP tools (fmpy.ssp and others)
     folder.add(out / "results.csv")

@@ -3,6 +3,7 @@
 Usage (these forms are a contract)::
 
     gnt-cosim run [SCENARIO.toml] -o DIR      # without a scenario: the default scenario
+    gnt-cosim run [SCENARIO.toml] -o DIR --backend python    # the pythonfmu FMUs instead of the native ones
     gnt-cosim sweep STUDY.toml -o DIR [--scheduler ADDRESS] [--workers N]
 
 Writes ``DIR/results.csv`` (every output of every FMU as ``fmu.output`` columns,
@@ -22,13 +23,14 @@ from pathlib import Path
 
 
 def run_scenario(scenario, out_dir, step: float | None = None, coupling: str | None = None,
-                 iterations: int | None = None, progress: bool = True, plots: bool = True, fmus: dict | None = None):
+                 iterations: int | None = None, progress: bool = True, plots: bool = True, fmus: dict | None = None,
+                 backend: str | None = None):
     """:func:`cosim.run.run_scenario` (same arguments, same errors), then, when the run completed and
     ``plots``, the standard PNGs in ``out_dir``, added to its manifest; returns the ScenarioRun."""
     from cosim.run import run_scenario as run_only
 
     run = run_only(scenario, out_dir, step=step, coupling=coupling, iterations=iterations, progress=progress,
-                   fmus=fmus)
+                   fmus=fmus, backend=backend)
     if plots and run.result.completed:       # a stopped run has no summary to plot
         from gnt_plots.cosim import write_plots
 
@@ -48,6 +50,8 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--t-end", type=float, default=None, metavar="SECONDS", help="end time [s] (overrides the scenario)")
     run.add_argument("--coupling", choices=("gauss-seidel", "jacobi"), default=None)
     run.add_argument("--iterations", type=int, default=None, help="iterate each step with state rollback (>= 0)")
+    run.add_argument("--backend", choices=("native", "python"), default=None,
+                     help="how the FMUs are built: native (C binaries, the default) or python (pythonfmu)")
     run.add_argument("--no-plots", action="store_true")
     run.add_argument("--quiet", action="store_true")
     sweep = sub.add_parser("sweep", help="run (or resume) a sizing study")
@@ -70,7 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         scenario = with_overrides(load_scenario(args.scenario), t_end=args.t_end, step=args.step,
                                   coupling=args.coupling, iterations=args.iterations)
-        run = run_scenario(scenario, args.output, progress=not args.quiet, plots=not args.no_plots)
+        run = run_scenario(scenario, args.output, progress=not args.quiet, plots=not args.no_plots,
+                           backend=args.backend)
     except (ConfigError, ResultFileError, RuntimeError) as exc:
         print(f"gnt-cosim: error: {exc}", file=sys.stderr)
         return 2
