@@ -62,8 +62,8 @@ class Wiring:
                      if dst == name]
             self.inputs[name] = comp.prepare(self.row, offset, [inp for _, inp, _ in wired])
             self.sources[name] = np.array([index[col] for col, _, _ in wired], dtype=np.intp)
-            ext = [k for k, (_, _, e) in enumerate(wired) if e]
-            self.extrapolated[name] = (np.array(ext, dtype=np.intp), self.sources[name][ext]) if ext else None
+            # (input position, source column) pairs: two per step, cheaper as Python scalars than as index arrays
+            self.extrapolated[name] = [(k, index[col]) for k, (col, _, e) in enumerate(wired) if e]
             offset += len(comp.columns)
 
     def values(self, row: np.ndarray | None = None) -> dict:
@@ -86,13 +86,12 @@ class Wiring:
         row of the step before (``previous``), extrapolated to mid-step; else (initialization) as read."""
         u = self.inputs[target]
         np.take(self.row, self.sources[target], out=u)
-        ext = self.extrapolated[target]
-        if ext is not None:
-            at, src = ext
+        for at, src in self.extrapolated[target]:
+            value = float(u[at])
             if end_estimate is not None:           # iterated: the mean over the step
-                u[at] = 0.5 * (u[at] + end_estimate[src])
+                u[at] = 0.5 * (value + float(end_estimate[src]))
             elif previous is not None:             # explicit: extrapolated to mid-step
-                u[at] += 0.5 * (u[at] - previous[src])
+                u[at] = value + 0.5 * (value - float(previous[src]))
         self.components[target].set_inputs(t)
 
 
