@@ -35,7 +35,8 @@ class RunResult:
     wall_time_s: float = 0.0
     steps: int = 0
     iterations: int = 0                            # repeated passes used by iterative coupling
-    fmu_time_s: dict = field(default_factory=dict)  # FMU name -> wall time inside its FMI calls [s]
+    fmu_time_s: dict = field(default_factory=dict)  # FMU name -> wall time inside its FMI calls while stepping [s]
+    stepping_s: float = 0.0                        # wall time of the communication steps (no set-up) [s]
 
 
 # the backend each FMU of a co-simulation is built with by default (fmu_packaging.recipes.BACKENDS)
@@ -96,6 +97,9 @@ def _steps(scenario, wiring: Wiring, coupled, h, results_csv, progress, start_wa
     n_steps = int(round(scenario.t_end / h))
     show = Progress(scenario.t_end, progress)
     step, row = coupled.step, wiring.row
+    for comp in wiring.components.values():      # from here on: the cost per step (set-up is in wall_time_s)
+        comp.busy_s = 0.0
+    start_steps = _time.perf_counter()
     with ResultsRecorder(results_csv, wiring.columns, scenario.output_interval, h, n_steps) as recorder:
         recorder.write(0.0, row)
         for k in range(n_steps):
@@ -109,7 +113,8 @@ def _steps(scenario, wiring: Wiring, coupled, h, results_csv, progress, start_wa
             recorder.sample(k + 1, row)
             if k % PROGRESS_EVERY_STEPS == 0:
                 show((k + 1) * h)
+    stepping = _time.perf_counter() - start_steps
     show(n_steps * h, done=True)
     return RunResult(True, "completed", n_steps * h, wiring.values(), initial, _time.perf_counter() - start_wall,
                      n_steps, coupled.iterations_used,
-                     {name: comp.busy_s for name, comp in wiring.components.items()})
+                     {name: comp.busy_s for name, comp in wiring.components.items()}, stepping)
