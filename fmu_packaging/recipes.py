@@ -179,7 +179,7 @@ DRIVER = Recipe("Driver", "fmu_packaging.driver_slave", "DriverSlave", "driver_s
 RECIPES = {r.model_identifier: r for r in (GNT_VEHICLE, POWERTRAIN, DRIVER)}
 
 
-BACKENDS = {"GNTVehicle": ("native", "python"), "Powertrain": ("python",), "Driver": ("python",)}
+BACKENDS = {"GNTVehicle": ("native", "python"), "Powertrain": ("python",), "Driver": ("native", "python")}
 
 
 def _backend(model_identifier: str, backend: str) -> str:
@@ -210,7 +210,13 @@ def build_powertrain(powertrain_file: str | Path, out_dir: str | Path, cc: str |
 
 
 def build_driver(driver_file: str | Path, out_dir: str | Path, cc: str | None = None,
-                 backend: str = "python") -> Path:
-    """Build ``out_dir/Driver.fmu`` from a driver file (cycle, route, controller; pythonfmu backend only)."""
-    _backend("Driver", backend)
+                 backend: str = "native") -> Path:
+    """Build ``out_dir/Driver.fmu`` from a driver file (cycle, route, controller): ``backend`` "native" (C
+    binaries for linux64 and win64, Co-Simulation, :mod:`fmu_packaging.native_driver`; ``cc`` is not used, zig
+    compiles) or "python" (pythonfmu with the shim, compiled by ``cc``). ConfigError when the file is invalid,
+    :class:`BuildError` when a build step fails (a missing compiler too)."""
+    if _backend("Driver", backend) == "native":
+        from .native_driver import build_native_driver
+
+        return build_native_driver(driver_file, out_dir)
     return build(DRIVER, driver_file, out_dir, cc)

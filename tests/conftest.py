@@ -73,11 +73,11 @@ def pt_fmus(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def driver_fmu(tmp_path_factory):
-    """Driver.fmu of the default scenario's driver."""
+    """Driver.fmu of the default scenario's driver, the pythonfmu backend (the native one: test_native_driver.py)."""
     from cosim.scenario import load_scenario
     from fmu_packaging.recipes import build_driver
 
-    return build_driver(load_scenario().driver, tmp_path_factory.mktemp("driver"))
+    return build_driver(load_scenario().driver, tmp_path_factory.mktemp("driver"), backend="python")
 
 
 @pytest.fixture(scope="session")
