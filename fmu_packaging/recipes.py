@@ -185,7 +185,7 @@ BACKENDS = {"GNTVehicle": ("native", "python"), "Powertrain": ("python",), "Driv
 def _backend(model_identifier: str, backend: str) -> str:
     if backend not in BACKENDS[model_identifier]:
         raise BuildError(f"backend {backend!r}: {model_identifier}.fmu is built with "
-                         f"{' or '.join(BACKENDS[model_identifier])} only (the native powertrain and driver follow)")
+                         f"{' or '.join(BACKENDS[model_identifier])} only (the native powertrain follows)")
     return backend
 
 

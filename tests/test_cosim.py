@@ -400,9 +400,9 @@ def test_build_after_running_fmus_in_this_process(short_run, tmp_path):
 
     scenario = replace(load_scenario(short_run.parent / "scenario.toml"), t_end=0.1)
     fmus = {"gnt": short_run / "fmus/gnt/GNTVehicle.fmu", "powertrain": short_run / "fmus/powertrain/Powertrain.fmu",
-            "driver": short_run / "fmus/driver/Driver.fmu"}
+            "driver": build_driver(short_run.parent / "driver.toml", tmp_path / "first", backend="python")}
     assert master.run(scenario, fmus, tmp_path / "r.csv", progress=False).completed
-    built = build_driver(short_run.parent / "driver.toml", tmp_path / "driver")
+    built = build_driver(short_run.parent / "driver.toml", tmp_path / "driver", backend="python")
     names = zipfile.ZipFile(built).namelist()
     assert {"binaries/linux64/Driver.so", "binaries/linux64/Driver_pythonfmu.so"} <= set(names)
     rerun = master.run(scenario, {**fmus, "driver": built}, tmp_path / "r2.csv", progress=False)
