@@ -45,6 +45,9 @@ BASE_UNITS = {
     "1/m": {"m": -1},
     "s/m": {"s": 1, "m": -1},
     "N/m": {"kg": 1, "s": -2},
+    "1/s": {"s": -1},                                     # the native Powertrain's state derivatives
+    "A/s": {"A": 1, "s": -1},
+    "V/s": {"kg": 1, "m": 2, "s": -4, "A": -1},
 }
 
 

@@ -22,6 +22,7 @@ class PowertrainSlave(ProjectSlave):
     """Two DC-motor drives and a battery: wheel speeds and torque requests in, wheel and brake torques out."""
 
     POWERTRAIN: dict = {}            # raw powertrain description (set by the generated script)
+    INTEGRATOR = {"rtol": 1e-8, "atol": 1e-9}     # the integrator's parameters' defaults (the native build's too)
     author = "gnt-fmu"
     description = ("Electric drive of a differential-drive tractor: two brushed DC motors with gearboxes, "
                    "their choppers and one battery pack, with regenerative-braking limits and loss accounting.")
@@ -30,7 +31,7 @@ class PowertrainSlave(ProjectSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._raw = copy.deepcopy(self.POWERTRAIN)
-        self._raw["integrator"] = {"rtol": 1e-8, "atol": 1e-9}
+        self._raw["integrator"] = dict(self.INTEGRATOR)
         self._model = None
         self._register_all(inputs=INPUTS, outputs=REAL_OUTPUTS, booleans=BOOLEAN_OUTPUTS, integers=INTEGER_OUTPUTS,
                            parameters=parameter_variables(self._raw))
