@@ -179,13 +179,13 @@ DRIVER = Recipe("Driver", "fmu_packaging.driver_slave", "DriverSlave", "driver_s
 RECIPES = {r.model_identifier: r for r in (GNT_VEHICLE, POWERTRAIN, DRIVER)}
 
 
-BACKENDS = {"GNTVehicle": ("native", "python"), "Powertrain": ("python",), "Driver": ("native", "python")}
+BACKENDS = {"GNTVehicle": ("native", "python"), "Powertrain": ("native", "python"), "Driver": ("native", "python")}
 
 
 def _backend(model_identifier: str, backend: str) -> str:
     if backend not in BACKENDS[model_identifier]:
         raise BuildError(f"backend {backend!r}: {model_identifier}.fmu is built with "
-                         f"{' or '.join(BACKENDS[model_identifier])} only (the native powertrain follows)")
+                         f"{' or '.join(BACKENDS[model_identifier])} only")
     return backend
 
 
@@ -203,9 +203,15 @@ def build_gnt_vehicle(vehicle_file: str | Path, out_dir: str | Path, cc: str | N
 
 
 def build_powertrain(powertrain_file: str | Path, out_dir: str | Path, cc: str | None = None,
-                     backend: str = "python") -> Path:
-    """Build ``out_dir/Powertrain.fmu`` from a powertrain file or preset name (pythonfmu backend only)."""
-    _backend("Powertrain", backend)
+                     backend: str = "native") -> Path:
+    """Build ``out_dir/Powertrain.fmu`` from a powertrain file or preset name: ``backend`` "native" (C binaries
+    for linux64 and win64, :mod:`fmu_packaging.native_powertrain`; ``cc`` is not used, zig compiles) or "python"
+    (pythonfmu with the shim, compiled by ``cc``). ConfigError when the file is invalid, :class:`BuildError`
+    when a build step fails (a missing compiler too)."""
+    if _backend("Powertrain", backend) == "native":
+        from .native_powertrain import build_native_powertrain
+
+        return build_native_powertrain(powertrain_file, out_dir)
     return build(POWERTRAIN, powertrain_file, out_dir, cc)
 
 

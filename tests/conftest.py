@@ -65,10 +65,11 @@ def fmus(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def pt_fmus(tmp_path_factory):
-    """Powertrain.fmu of husky_24V and lumped_chain, built with the contract command."""
+    """Powertrain.fmu of husky_24V and lumped_chain, the pythonfmu backend, built with the contract command."""
     from fmu_helpers import build_with_cli
 
-    return build_with_cli(tmp_path_factory, "gnt_cli.powertrain_fmu", ("husky_24V", "lumped_chain"), "Powertrain.fmu")
+    return build_with_cli(tmp_path_factory, "gnt_cli.powertrain_fmu", ("husky_24V", "lumped_chain"), "Powertrain.fmu",
+                          extra=("--backend", "python"))
 
 
 @pytest.fixture(scope="session")

@@ -820,12 +820,17 @@ def test_gnt_fmu_builds_native_by_default_and_python_on_request(tmp_path):
         assert "resources/gnt_fmu_python.txt" in z.namelist() and "binaries/win64/GNTVehicle.dll" not in z.namelist()
 
 
-def test_powertrain_fmu_has_no_native_backend_yet(tmp_path, capsys):
+def test_powertrain_fmu_builds_native_by_default_and_python_on_request(tmp_path):
     from gnt_cli.powertrain_fmu import main
 
-    assert main(["build", "husky_24V", "-o", str(tmp_path), "--backend", "native"]) == 2
-    assert "--backend native: the powertrain FMU has no native backend yet (available: python" in capsys.readouterr().err
-    assert not (tmp_path / "Powertrain.fmu").exists()
+    assert main(["build", "lumped_chain", "-o", str(tmp_path / "native")]) == 0
+    with zipfile.ZipFile(tmp_path / "native" / "Powertrain.fmu") as z:
+        assert {"binaries/linux64/Powertrain.so", "binaries/win64/Powertrain.dll"} <= set(z.namelist())
+        assert not any(name.startswith("resources/") for name in z.namelist())
+    assert main(["build", "lumped_chain", "-o", str(tmp_path / "python"), "--backend", "python"]) == 0
+    with zipfile.ZipFile(tmp_path / "python" / "Powertrain.fmu") as z:
+        assert "binaries/win64/Powertrain.dll" not in z.namelist()
+        assert "resources/slavemodule.txt" in z.namelist()
 
 
 def test_a_missing_compiler_is_a_named_build_error(tmp_path, capsys, monkeypatch):
