@@ -45,7 +45,7 @@ def rng():
 
 
 # ------------------------------------------------------------------ FMUs, built once per test run
-FMU_FIXTURES = ("fmus", "pt_fmus", "driver_fmu", "lugre_fmu", "native_fmu")
+FMU_FIXTURES = ("fmus", "pt_fmus", "driver_fmu", "lugre_fmu", "native_fmu", "native_pt_fmu")
 
 
 def pytest_collection_modifyitems(items):
@@ -115,3 +115,11 @@ def native_fmu(tmp_path_factory):
         return built[key]
 
     return build
+
+
+@pytest.fixture(scope="session")
+def native_pt_fmu(tmp_path_factory):
+    """The native Powertrain.fmu of husky_24V (linux64 and win64), built once per test session."""
+    from fmu_packaging.native_powertrain import build_native_powertrain
+
+    return build_native_powertrain("husky_24V", tmp_path_factory.mktemp("native_powertrain"))
