@@ -40,7 +40,7 @@ class RunResult:
 
 
 # the backend each FMU of a co-simulation is built with by default (fmu_packaging.recipes.BACKENDS)
-BACKEND = {"gnt": "native", "powertrain": "python", "driver": "native"}
+BACKEND = {"gnt": "native", "powertrain": "native", "driver": "native"}
 
 
 def build_fmu(name: str, scenario, target: Path, backend: str | None = None) -> Path:

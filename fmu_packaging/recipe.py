@@ -279,7 +279,7 @@ def build_command(prog: str, what: str, builder, argv=None, backends=("python",)
     args = parser.parse_args(argv)
     if args.backend not in backends:
         print(f"{prog}: error: --backend {args.backend}: the {what} FMU has no {args.backend} backend yet "
-              f"(available: {', '.join(backends)}; the native powertrain follows)", file=sys.stderr)
+              f"(available: {', '.join(backends)})", file=sys.stderr)
         return 2
     try:
         path = builder(args.file, args.output, cc=args.cc, backend=args.backend)
