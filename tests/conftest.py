@@ -118,6 +118,15 @@ def native_fmu(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def native_driver_fmu(tmp_path_factory):
+    """The native Driver.fmu of the default scenario's driver (linux64 and win64), built once per test session."""
+    from cosim.scenario import load_scenario
+    from fmu_packaging.native_driver import build_native_driver
+
+    return build_native_driver(load_scenario().driver, tmp_path_factory.mktemp("native_driver"))
+
+
+@pytest.fixture(scope="session")
 def native_pt_fmu(tmp_path_factory):
     """The native Powertrain.fmu of husky_24V (linux64 and win64), built once per test session."""
     from fmu_packaging.native_powertrain import build_native_powertrain

@@ -123,13 +123,20 @@ def valid_run(fmu: LoggedFMU, valid_inputs: dict, steps: int = 50, h: float = 0.
 @pytest.mark.parametrize("kind, valid_inputs", [
     ("GNTVehicle", {"tau_r0": 1.0, "tau_l0": 0.9, "tau_brake_r0": 0.0, "tau_brake_l0": 0.0}),
     ("GNTVehicle (LuGre)", {"tau_r0": 1.0, "tau_l0": 0.9, "tau_brake_r0": 0.0, "tau_brake_l0": 0.0}),
+    ("GNTVehicle (native)", {"tau_r0": 1.0, "tau_l0": 0.9, "tau_brake_r0": 0.0, "tau_brake_l0": 0.0}),
     ("Powertrain", {"omega_r0": 3.0, "omega_l0": 3.1, "tau_cmd_r": 10.0, "tau_cmd_l": -5.0}),
     ("Powertrain (native)", {"omega_r0": 3.0, "omega_l0": 3.1, "tau_cmd_r": 10.0, "tau_cmd_l": -5.0}),
     ("Driver", {"v0": 0.5, "w0": 0.0, "x0": 1.0, "y0": 0.0, "psi0": 0.0}),
+    ("Driver (native)", {"v0": 0.5, "w0": 0.0, "x0": 1.0, "y0": 0.0, "psi0": 0.0}),
 ])
-def test_fuzz(kind, valid_inputs, fmus, lugre_fmu, pt_fmus, native_pt_fmu, driver_fmu, capsys):
-    path = {"GNTVehicle": fmus["G2T"], "GNTVehicle (LuGre)": lugre_fmu, "Powertrain": pt_fmus["husky_24V"],
-            "Powertrain (native)": native_pt_fmu, "Driver": driver_fmu}[kind]
+def test_fuzz(kind, valid_inputs, request, capsys):
+    fixtures = {"GNTVehicle": ("fmus", "G2T"), "GNTVehicle (LuGre)": ("lugre_fmu", None),
+                "GNTVehicle (native)": ("native_fmu", "G2T"), "Powertrain": ("pt_fmus", "husky_24V"),
+                "Powertrain (native)": ("native_pt_fmu", None), "Driver": ("driver_fmu", None),
+                "Driver (native)": ("native_driver_fmu", None)}
+    fixture, key = fixtures[kind]            # only the FMU this case fuzzes is built
+    path = request.getfixturevalue(fixture)
+    path = path(key) if callable(path) else (path[key] if key else path)
     fuzz = Fuzzer(path, seed=2026)
     while fuzz.counts["calls"] < CALLS:
         fuzz.action()
