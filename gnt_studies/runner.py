@@ -3,7 +3,14 @@
 A *structure* is one of a scenario's files with every FMU parameter taken
 out: points that differ only in parameters share FMUs and set their values
 at initialization. :func:`run_point` co-simulates one :class:`PointJob` (plain
-data, so it travels to worker processes and Dask workers) into a row of KPIs.
+data, so it travels to worker processes and Dask workers) into a row of KPIs,
+with the engine the study names (``[study] engine``): the compiled master
+(:mod:`cosim.native_master`, C, a subprocess per point) or the FMPy master
+(:mod:`cosim.master`); ``auto`` takes the compiled one when every FMU of the
+point is native. Why that default: with native FMUs the compiled master steps
+with no interpreter at all, while a pythonfmu FMU in it starts an interpreter
+of its own per point (numpy, scipy: about a second) and is no faster per step
+than in FMPy, whose process already has one.
 """
 from __future__ import annotations
 
@@ -35,6 +42,7 @@ class PointJob:
     parameters: dict = field(default_factory=dict)  # FMU name -> {parameter: value}
     speed_tolerance: float = 0.15
     soc_min: float | None = None
+    engine: str = "fmpy"                     # "compiled" (cosim.native_master) or "fmpy" (cosim.master)
 
 
 # ------------------------------------------------------------------ structures
@@ -78,6 +86,34 @@ def split_structure(kind: str, scenario) -> tuple[str, dict]:
     return digest, values
 
 
+# ------------------------------------------------------------------ engines
+def choose_engine(requested: str, fmus: dict, native: dict) -> str:
+    """The engine of a point: ``requested`` ("compiled", "fmpy"), or for "auto" the compiled master when
+    every FMU is native (``native``: FMU path -> needs no execution tool, filled as FMUs are seen)."""
+    if requested != "auto":
+        return requested
+    from cosim.native_master import all_native
+
+    for path in fmus.values():
+        if path not in native:
+            native[path] = all_native({"fmu": Path(path)})
+    return "compiled" if all(native[p] for p in fmus.values()) else "fmpy"
+
+
+def _compiled_master_error(cache: dict) -> str:
+    """'' when the compiled master is built (once, here, before the workers start), else why not."""
+    if "error" not in cache:
+        from cosim.native_master import NativeMasterError, master_executable
+        from fmu_packaging.recipe import BuildError
+
+        try:
+            master_executable()
+            cache["error"] = ""
+        except (BuildError, NativeMasterError) as exc:
+            cache["error"] = f"compiled master: {exc}"
+    return cache["error"]
+
+
 # ------------------------------------------------------------------ preparing
 def prepare(study: Study, out_dir: Path, log=print, skip=frozenset()) -> tuple[list[PointJob], list[dict], list]:
     """Variant files, validation and FMU builds for the points not in ``skip``.
@@ -91,7 +127,7 @@ def prepare(study: Study, out_dir: Path, log=print, skip=frozenset()) -> tuple[l
 
     from .variants import write_variant
 
-    jobs, invalid, built, ids = [], [], {}, []
+    jobs, invalid, built, ids, native, compiled = [], [], {}, [], {}, {}
     signature = base_signature(study.base)
     for changes in study.design_points():
         pid = point_id(changes, signature)
@@ -116,10 +152,14 @@ def prepare(study: Study, out_dir: Path, log=print, skip=frozenset()) -> tuple[l
         except (BuildError, ConfigError, RuntimeError) as exc:
             invalid.append({"id": pid, "changes": changes, "status": "failed", "error": f"FMU build: {exc}"})
             continue
+        engine = choose_engine(study.engine, fmus, native)
+        if engine == "compiled" and _compiled_master_error(compiled):
+            invalid.append({"id": pid, "changes": changes, "status": "failed", "error": compiled["error"]})
+            continue
         jobs.append(PointJob(id=pid, changes=changes, scenario=str(point_dir / "scenario.toml"),
                              out_dir=str(point_dir), fmus=fmus,
                              parameters={FMU_NAME[k]: values for k, (_, values) in split.items()},
-                             speed_tolerance=study.speed_rms_error, soc_min=study.soc_min))
+                             speed_tolerance=study.speed_rms_error, soc_min=study.soc_min, engine=engine))
     return jobs, invalid, ids
 
 
@@ -131,7 +171,7 @@ def run_point(job: PointJob) -> dict:
     try:
         import os
 
-        from cosim import master
+        from cosim import master, native_master
         from cosim.scenario import load_scenario
         from cosim.summary import summarize
         from gnt_fmu.config import load_vehicle
@@ -146,9 +186,11 @@ def run_point(job: PointJob) -> dict:
         # written under a name of this process, renamed when complete: a run on a worker that dies
         # (and is rerun elsewhere) never leaves a partial results.csv
         partial = csv_path.with_name(f"results.{os.getpid()}.partial.csv")
-        result = master.run(scenario, {k: Path(v) for k, v in job.fmus.items()}, partial, progress=False,
-                            parameters=job.parameters)
-        partial.replace(csv_path)
+        engine = native_master.run if job.engine == "compiled" else master.run
+        result = engine(scenario, {k: Path(v) for k, v in job.fmus.items()}, partial, progress=False,
+                        parameters=job.parameters)
+        if partial.exists():                    # not written when initialization failed
+            partial.replace(csv_path)
         if not result.completed:
             row["error"] = result.message
         else:

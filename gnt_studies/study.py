@@ -7,6 +7,9 @@ Layout (paths relative to the study file)::
     design = "grid"               # "grid" (all combinations), "list" ([[point]] tables) or "lhs"
     samples = 20                  # lhs: number of points
     seed = 1                      # lhs: random seed
+    engine = "auto"               # the master that runs the points: "compiled" (C, cosim.native_master),
+                                  # "fmpy" (cosim.master) or "auto": compiled when every FMU of a point is
+                                  # native (needs no execution tool), else fmpy
     [fixed]                       # changes applied to every point (cosim.variants keys)
     "simulation.t_end_s" = 60.0
     [[factor]]                    # grid: values; lhs: range = [low, high] (integer = true rounds)
@@ -36,6 +39,7 @@ import numpy as np
 from gnt_kit.config_files import ConfigError, fmt, number, read_toml, table, unknown_keys
 
 DESIGNS = ("grid", "list", "lhs")
+ENGINES = ("auto", "compiled", "fmpy")
 
 
 @dataclass(frozen=True)
@@ -59,6 +63,7 @@ class Study:
     seed: int = 0
     speed_rms_error: float = 0.15      # m/s
     soc_min: float | None = None       # 1
+    engine: str = "auto"               # ENGINES
 
     def design_points(self) -> list[dict]:
         """Every point as {key: value} (fixed changes included), in a stable order."""
@@ -116,7 +121,7 @@ def study_from_dict(raw: dict, path: Path) -> Study:
     problems: list[str] = []
     unknown_keys(problems, "", raw, ("study", "fixed", "factor", "point", "feasibility"))
     head = table(problems, raw, "study")
-    unknown_keys(problems, "study.", head, ("base", "design", "samples", "seed"))
+    unknown_keys(problems, "study.", head, ("base", "design", "samples", "seed", "engine"))
     base = head.get("base")
     base_path = None
     if not isinstance(base, str):
@@ -128,6 +133,9 @@ def study_from_dict(raw: dict, path: Path) -> Study:
     design = head.get("design", "grid")
     if design not in DESIGNS:
         problems.append(f"study.design = {fmt(design)}: must be one of {', '.join(DESIGNS)}")
+    engine = head.get("engine", "auto")
+    if engine not in ENGINES:
+        problems.append(f"study.engine = {fmt(engine)}: must be one of {', '.join(ENGINES)}")
     samples, seed = head.get("samples", 0), head.get("seed", 0)
     for key, value in (("samples", samples), ("seed", seed)):
         if not isinstance(value, int) or isinstance(value, bool) or value < 0:
@@ -149,7 +157,7 @@ def study_from_dict(raw: dict, path: Path) -> Study:
         raise ConfigError(problems, source=str(path), what="study")
     return Study(path=path, base=base_path, design=design, factors=tuple(factors), fixed=dict(fixed),
                  points=tuple(dict(p) for p in points), samples=samples, seed=seed, speed_rms_error=speed,
-                 soc_min=soc_min)
+                 soc_min=soc_min, engine=engine)
 
 
 def _factors(problems: list, raw_factors, design: str) -> list[Factor]:

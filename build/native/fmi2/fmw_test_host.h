@@ -1,5 +1,6 @@
 /* What the project's small C test hosts share (build/native/fmi2/example/host.c,
-   build/native/gnt_vehicle/host.c): loading an FMU's library on Linux and Windows, a logger that counts
+   build/native/gnt_vehicle/host.c): loading an FMU's library on Linux and Windows (fmw_library.h, shared with the
+   co-simulation master build/native/cosim/), a logger that counts
    errors, and the LOAD/CHECK macros of their main(). A test tool, never part of an FMU. */
 #ifndef FMW_TEST_HOST_H
 #define FMW_TEST_HOST_H
@@ -11,15 +12,7 @@
 
 #include "fmi2FunctionTypes.h"
 
-#ifdef _WIN32
-#include <windows.h>
-static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
-static void *symbol(void *lib, const char *name) { return (void *)GetProcAddress((HMODULE)lib, name); }
-#else
-#include <dlfcn.h>
-static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-static void *symbol(void *lib, const char *name) { return dlsym(lib, name); }
-#endif
+#include "fmw_library.h"
 
 static int errors_logged;
 
