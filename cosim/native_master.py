@@ -267,7 +267,7 @@ def _died(proc, results_csv: Path) -> NativeMasterError:
     stderr = (proc.stderr or b"").decode("utf-8", errors="replace").strip()[-2000:]
     return NativeMasterError(f"the compiled master ended with {how}: {message or '(no report)'}"
                              + (f"; stderr: {stderr}" if stderr else "")
-                             + f"; rows written up to then are in {results_csv}")
+                             + (f"; the rows flushed before are in {results_csv}" if results_csv.is_file() else ""))
 
 
 def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = True, step: float | None = None,

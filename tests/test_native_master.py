@@ -216,3 +216,49 @@ def test_study_engine_is_validated(tmp_path):
                     '[[factor]]\nkey = "powertrain.gearbox.ratio"\nvalues = [60.0]\n')
     with pytest.raises(ConfigError, match="study.engine = 'cython': must be one of auto, compiled, fmpy"):
         load_study(path)
+
+
+CRASHING_FMU = r"""
+/* An FMU binary whose fmi2DoStep dereferences NULL: what a native bug looks like to a master. */
+#include <stddef.h>
+#include <string.h>
+#define EXPORT __attribute__((visibility("default")))   /* zig cc builds with -fvisibility=hidden */
+static int instance;
+EXPORT void *fmi2Instantiate(const char *n, int t, const char *g, const char *r, const void *f, int v, int l) {
+    (void)n; (void)t; (void)g; (void)r; (void)f; (void)v; (void)l; return &instance; }
+EXPORT void fmi2FreeInstance(void *c) { (void)c; }
+EXPORT int fmi2SetupExperiment(void *c, int a, double b, double s, int d, double e) {
+    (void)c; (void)a; (void)b; (void)s; (void)d; (void)e; return 0; }
+EXPORT int fmi2EnterInitializationMode(void *c) { (void)c; return 0; }
+EXPORT int fmi2ExitInitializationMode(void *c) { (void)c; return 0; }
+EXPORT int fmi2Terminate(void *c) { (void)c; return 0; }
+EXPORT int fmi2SetReal(void *c, const unsigned *vr, size_t n, const double *v) { (void)c; (void)vr; (void)n; (void)v; return 0; }
+EXPORT int fmi2GetReal(void *c, const unsigned *vr, size_t n, double *v) { (void)c; (void)vr; memset(v, 0, n * sizeof *v); return 0; }
+EXPORT int fmi2GetBoolean(void *c, const unsigned *vr, size_t n, int *v) { (void)c; (void)vr; memset(v, 0, n * sizeof *v); return 0; }
+EXPORT int fmi2GetInteger(void *c, const unsigned *vr, size_t n, int *v) { (void)c; (void)vr; memset(v, 0, n * sizeof *v); return 0; }
+EXPORT int fmi2DoStep(void *c, double t, double h, int s) {
+    volatile int *nowhere = NULL; (void)c; (void)t; (void)h; (void)s; *nowhere = 1; return 0; }
+"""
+
+
+def test_a_crashing_fmu_ends_only_the_master_process(built, tmp_path):
+    """A vehicle FMU whose fmi2DoStep segfaults: the master's process dies, the caller gets a named
+    NativeMasterError (the signal) and lives on (a study records the point as failed)."""
+    import zipfile
+
+    from fmu_packaging import native_toolchain as nt
+
+    _, fmus, _ = built
+    source = tmp_path / "crash.c"
+    source.write_text(CRASHING_FMU)
+    names = [line.split("(")[0].split()[-1].lstrip("*") for line in CRASHING_FMU.splitlines()
+             if line.startswith("EXPORT")]
+    library = nt.compile_native([source], [], "linux64", tmp_path / "GNTVehicle.so", exports=names)
+    crashing = tmp_path / "GNTVehicle.fmu"
+    with zipfile.ZipFile(fmus["gnt"]) as original, zipfile.ZipFile(crashing, "w") as z:
+        z.writestr("modelDescription.xml", original.read("modelDescription.xml"))
+        z.write(library, "binaries/linux64/GNTVehicle.so")
+    scenario, _, _ = built
+    with pytest.raises(native_master.NativeMasterError, match="the compiled master ended with signal SIGSEGV"):
+        native_master.run(scenario, {**fmus, "gnt": crashing}, tmp_path / "results.csv", progress=False)
+    assert (tmp_path / "results.csv").read_text().startswith("time,driver.")     # the header was on disk

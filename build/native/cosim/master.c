@@ -22,6 +22,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef _WIN32
+#include <fcntl.h>
+#include <io.h>
+#endif
+
 #include "master.h"
 
 #ifdef __clang__      /* gcc contracts nothing under -std=c99 */
@@ -136,6 +141,9 @@ int main(int argc, char **argv) {
     static CmRun run;                  /* static: its message buffer is large */
     Outcome out = {0, 0.0, 0};
     double start;
+#ifdef _WIN32
+    _setmode(_fileno(stdout), _O_BINARY);    /* the report's bytes as written: no "\r\n" in the message */
+#endif
     if (argc != 2) {
         fprintf(stderr, "usage: %s RUN_DESCRIPTION (written by cosim/native_master.py)\n", argv[0]);
         return CM_EXIT_BAD_DESCRIPTION;

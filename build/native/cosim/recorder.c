@@ -131,6 +131,7 @@ CmRecorder *cm_recorder_open(CmRun *run) {
         return NULL;
     }
     write_header(r);
+    fflush(r->file);                                     /* the header on disk before the first step */
     r->last_flush = cm_clock();
     return r;
 }

@@ -1,0 +1,60 @@
+"""The compiled master against the FMPy master on the same FMUs: wall time, real-time factor, cost per step.
+
+:func:`compare_masters` prints the table (``examples/benchmark_cosim.py`` can call it); it returns the
+numbers as well. Each master clocks the wall time inside every FMU's calls (setReal, doStep, getReal,
+...); "master" is the rest: the exchange, the results file, and for the compiled master the process
+start, the unzipping of the FMUs and the run description (for the FMPy master the unzipping too).
+"""
+from __future__ import annotations
+
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+from . import master, native_master
+from .scenario import load_scenario
+
+
+def _parts(result) -> dict:
+    parts = dict(result.fmu_time_s)
+    parts["master"] = result.wall_time_s - sum(parts.values())
+    return parts
+
+
+def compare_masters(scenario=None, step: float = 0.01, t_end: float | None = None, fmus: dict | None = None,
+                    out=print) -> dict:
+    """Run ``scenario`` (default: the default scenario; ``t_end`` shortens it) at ``step`` [s] through
+    both masters on the same FMUs (``fmus``, else built with :func:`cosim.master.build_fmus`'s default
+    backends into a temporary folder) and print wall time, real-time factor and the cost per step of
+    each FMU and of the master. Returns {"fmpy": RunResult, "compiled": RunResult}."""
+    scenario = scenario or load_scenario()
+    if t_end:
+        scenario = replace(scenario, t_end=t_end)
+    native_master.master_executable()                  # compiled before the clock starts
+    results = {}
+    with tempfile.TemporaryDirectory(prefix="gnt-compare-masters-") as tmp:
+        fmus = fmus or master.build_fmus(scenario, Path(tmp) / "fmus")
+        results["fmpy"] = master.run(scenario, fmus, Path(tmp) / "fmpy.csv", progress=False, step=step)
+        results["compiled"] = native_master.run(scenario, fmus, Path(tmp) / "compiled.csv", progress=False, step=step)
+        identical = (Path(tmp) / "fmpy.csv").read_bytes() == (Path(tmp) / "compiled.csv").read_bytes()
+    native = {name: native_master.all_native({name: path}) for name, path in fmus.items()}
+    out(f"   {scenario.t_end:g} s at {step * 1e3:g} ms; FMUs: "
+        + ", ".join(f"{name} {'native' if n else 'pythonfmu'}" for name, n in native.items())
+        + f"; results.csv of the two masters {'identical' if identical else 'DIFFERENT'}")
+    for engine, result in results.items():
+        if not result.completed:
+            out(f"   {engine}: stopped: {result.message}")
+            continue
+        out(f"   {engine:8} master: wall {result.wall_time_s:7.2f} s, real-time factor "
+            f"{scenario.t_end / result.wall_time_s:7.2f}")
+    if all(r.completed for r in results.values()):
+        steps = results["fmpy"].steps
+        parts = {engine: _parts(result) for engine, result in results.items()}
+        out(f"   cost per communication step [ms] ({steps} steps):")
+        out(f"     {'':10} {'fmpy':>9} {'compiled':>9}")
+        for name in parts["fmpy"]:
+            out(f"     {name:10} {parts['fmpy'][name] / steps * 1e3:9.4f} {parts['compiled'][name] / steps * 1e3:9.4f}")
+        out(f"     {'total':10} {results['fmpy'].wall_time_s / steps * 1e3:9.4f} "
+            f"{results['compiled'].wall_time_s / steps * 1e3:9.4f}")
+        out(f"   compiled / fmpy wall time: {results['compiled'].wall_time_s / results['fmpy'].wall_time_s:.2f}")
+    return results
