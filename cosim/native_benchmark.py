@@ -1,9 +1,10 @@
 """The compiled master against the FMPy master on the same FMUs: wall time, real-time factor, cost per step.
 
 :func:`compare_masters` prints the table (``examples/benchmark_cosim.py`` can call it); it returns the
-numbers as well. Each master clocks the wall time inside every FMU's calls (setReal, doStep, getReal,
-...); "master" is the rest: the exchange, the results file, and for the compiled master the process
-start, the unzipping of the FMUs and the run description (for the FMPy master the unzipping too).
+numbers as well. Each master clocks the wall time of its communication steps (``stepping_s``) and inside every FMU's
+calls while stepping (setReal, doStep, getReal); "master" is the rest of the steps: the exchange, the
+extrapolation, the results file. The wall time also holds the set-up (unzipping, instantiation,
+initialization; for the compiled master the process start and the run description).
 """
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from .scenario import load_scenario
 
 def _parts(result) -> dict:
     parts = dict(result.fmu_time_s)
-    parts["master"] = result.wall_time_s - sum(parts.values())
+    parts["master"] = result.stepping_s - sum(parts.values())
     return parts
 
 
@@ -46,15 +47,17 @@ def compare_masters(scenario=None, step: float = 0.01, t_end: float | None = Non
             out(f"   {engine}: stopped: {result.message}")
             continue
         out(f"   {engine:8} master: wall {result.wall_time_s:7.2f} s, real-time factor "
-            f"{scenario.t_end / result.wall_time_s:7.2f}")
+            f"{scenario.t_end / result.wall_time_s:7.1f}; stepping {result.stepping_s:7.2f} s, real-time factor "
+            f"{scenario.t_end / result.stepping_s:7.1f}")
     if all(r.completed for r in results.values()):
         steps = results["fmpy"].steps
         parts = {engine: _parts(result) for engine, result in results.items()}
-        out(f"   cost per communication step [ms] ({steps} steps):")
+        out(f"   cost per communication step [us] ({steps} steps):")
         out(f"     {'':10} {'fmpy':>9} {'compiled':>9}")
         for name in parts["fmpy"]:
-            out(f"     {name:10} {parts['fmpy'][name] / steps * 1e3:9.4f} {parts['compiled'][name] / steps * 1e3:9.4f}")
-        out(f"     {'total':10} {results['fmpy'].wall_time_s / steps * 1e3:9.4f} "
-            f"{results['compiled'].wall_time_s / steps * 1e3:9.4f}")
-        out(f"   compiled / fmpy wall time: {results['compiled'].wall_time_s / results['fmpy'].wall_time_s:.2f}")
+            out(f"     {name:10} {parts['fmpy'][name] / steps * 1e6:9.2f} {parts['compiled'][name] / steps * 1e6:9.2f}")
+        out(f"     {'total':10} {results['fmpy'].stepping_s / steps * 1e6:9.2f} "
+            f"{results['compiled'].stepping_s / steps * 1e6:9.2f}")
+        out(f"   compiled / fmpy: wall {results['compiled'].wall_time_s / results['fmpy'].wall_time_s:.3f}, "
+            f"stepping {results['compiled'].stepping_s / results['fmpy'].stepping_s:.3f}")
     return results

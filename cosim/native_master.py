@@ -276,7 +276,8 @@ def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = Tru
     """Run the co-simulation in the compiled master; :func:`cosim.master.run`'s arguments and result.
 
     ``final`` and ``initial`` are the last and the first row of ``results_csv``; ``fmu_time_s`` is the
-    wall time inside each FMU's calls as the master clocks them. ``iterations`` > 0 is not supported
+    wall time inside each FMU's calls while stepping and ``stepping_s`` that of the steps, as the C master
+    clocks them. ``iterations`` > 0 is not supported
     (:class:`NativeMasterError`: use the FMPy master), nor is ``iteration_tol`` used. Raises
     :class:`NativeMasterError` for bad arguments, an FMU the master cannot load, or a master that died."""
     h = step or scenario.step
@@ -304,4 +305,4 @@ def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = Tru
     initial, final = _first_and_last_rows(results_csv) if rows else ({}, {})
     if proc.returncode == 1:
         return RunResult(False, message, t, final, initial, wall, steps)
-    return RunResult(True, "completed", t, final, initial, wall, steps, 0, fields["busy"])
+    return RunResult(True, "completed", t, final, initial, wall, steps, 0, fields["busy"], float(fields["stepping"]))

@@ -1,9 +1,9 @@
 """The compiled co-simulation master (build/native/cosim/, cosim/native_master.py) against the FMPy master.
 
 The FMUs are deterministic, so both masters making the same FMI calls in the same order give the same
-results.csv byte for byte; the tests say so and also compare the values (1e-12 relative, the brief's
-bound). Here the vehicle FMU is native and the powertrain and the driver are pythonfmu FMUs (they start
-their own interpreter inside the C master's process): the master is generic FMI 2.0 Co-Simulation.
+results.csv byte for byte; the tests say so and also compare the values (1e-12 relative). The FMUs are
+the native ones (cosim.master.BACKEND) and, once, pythonfmu powertrain and driver FMUs (they start their
+own interpreter inside the C master's process): the master is generic FMI 2.0 Co-Simulation.
 """
 from __future__ import annotations
 
@@ -70,9 +70,21 @@ def test_results_equal_the_fmpy_masters(built):
         assert compiled.completed and compiled.steps == 300 and compiled.t_end == pytest.approx(3.0, rel=1e-15)
         assert len(r["time"]) == 31 and r["gnt.v0"][-1] > 0.3                 # the vehicle moved
         assert set(compiled.fmu_time_s) == {"driver", "powertrain", "gnt"}
-        assert all(0 < s < compiled.wall_time_s for s in compiled.fmu_time_s.values())
+        assert 0 < sum(compiled.fmu_time_s.values()) < compiled.stepping_s < compiled.wall_time_s
     difference = np.abs(results["jacobi"]["gnt.omega_r0"] - results["gauss-seidel"]["gnt.omega_r0"]).max()
     assert difference > 1e-6
+
+
+def test_pythonfmu_fmus_run_in_the_compiled_master(built):
+    """pythonfmu powertrain and driver FMUs (an interpreter embedded in the C process), 1 s: the same file."""
+    scenario, fmus, tmp = built
+    python_fmus = {**fmus, **{name: master.build_fmu(name, scenario, tmp / "python" / name, "python")
+                              for name in ("powertrain", "driver")}}
+    assert not native_master.all_native(python_fmus)
+    python, compiled, py_csv, c_csv = both(replace(scenario, t_end=1.0), python_fmus, tmp, "pythonfmu")
+    assert_same_results(py_csv, c_csv)
+    assert_same_run(python, compiled)
+    assert compiled.completed and compiled.steps == 100
 
 
 def test_jackknife_stops_both_masters_alike(built):
@@ -150,15 +162,17 @@ def test_a_bad_run_description_is_refused_with_its_line(tmp_path):
 
 
 def test_engine_choice_and_native_detection(built):
-    """auto: compiled only when no FMU needs an execution tool (pythonfmu FMUs do, the native vehicle not)."""
+    """auto: compiled only when no FMU needs an execution tool (pythonfmu FMUs do, native ones not)."""
     from gnt_studies.runner import choose_engine
 
-    _, fmus, _ = built
-    assert native_master.all_native({"gnt": fmus["gnt"]})
-    assert not native_master.all_native({"powertrain": fmus["powertrain"]})
-    assert choose_engine("auto", {k: str(v) for k, v in fmus.items()}, {}) == "fmpy"
-    assert choose_engine("auto", {"gnt": str(fmus["gnt"])}, {}) == "compiled"
-    assert choose_engine("compiled", {k: str(v) for k, v in fmus.items()}, {}) == "compiled"
+    _, fmus, tmp = built
+    native = {k: str(v) for k, v in fmus.items()}
+    assert native_master.all_native(fmus) and choose_engine("auto", native, {}) == "compiled"
+    mixed = {**native, "driver": str(tmp / "python" / "driver" / "Driver.fmu")}
+    if not Path(mixed["driver"]).is_file():
+        mixed["driver"] = str(master.build_fmu("driver", built[0], tmp / "python" / "driver", "python"))
+    assert choose_engine("auto", mixed, {}) == "fmpy" and choose_engine("fmpy", native, {}) == "fmpy"
+    assert choose_engine("compiled", mixed, {}) == "compiled"
 
 
 def example_points() -> list[dict]:

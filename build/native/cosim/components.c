@@ -171,22 +171,25 @@ void cm_close(CmComponent *c) {
     c->int_buf = NULL;
 }
 
-/* Component.read: every output at t, one fmi2GetReal (and one fmi2GetBoolean, fmi2GetInteger when the FMU
-   has such outputs) into `outputs` (this FMU's slice, Reals then Booleans then Integers). Like the Python,
-   the three calls are one guarded "fmi2GetReal". */
+/* Component.read_into: every output at t, one fmi2GetReal (and one fmi2GetBoolean, fmi2GetInteger when the
+   FMU has such outputs) into `outputs` (this FMU's slice of the row: Reals, then Booleans, then Integers). */
 int cm_read(CmRun *run, CmComponent *c, double t, double *outputs) {
     double since = cm_clock();
-    fmi2Status status = c->get_real(c->instance, c->real_vr, c->n_real, outputs);
     size_t k;
-    if (status <= fmi2Warning && c->n_bool) {
-        status = c->get_boolean(c->instance, c->bool_vr, c->n_bool, c->bool_buf);
-        for (k = 0; k < c->n_bool; k++) outputs[c->n_real + k] = c->bool_buf[k] ? 1.0 : 0.0;
+    int status = cm_check(run, c, t, "fmi2GetReal", c->get_real(c->instance, c->real_vr, c->n_real, outputs), since);
+    if (!status && c->n_bool) {
+        since = cm_clock();
+        status = cm_check(run, c, t, "fmi2GetBoolean", c->get_boolean(c->instance, c->bool_vr, c->n_bool, c->bool_buf),
+                          since);
+        for (k = 0; k < c->n_bool; k++) outputs[c->n_real + k] = (double)c->bool_buf[k];
     }
-    if (status <= fmi2Warning && c->n_int) {
-        status = c->get_integer(c->instance, c->int_vr, c->n_int, c->int_buf);
+    if (!status && c->n_int) {
+        since = cm_clock();
+        status = cm_check(run, c, t, "fmi2GetInteger", c->get_integer(c->instance, c->int_vr, c->n_int, c->int_buf),
+                          since);
         for (k = 0; k < c->n_int; k++) outputs[c->n_real + c->n_bool + k] = (double)c->int_buf[k];
     }
-    return cm_check(run, c, t, "fmi2GetReal", status, since);
+    return status;
 }
 
 /* Component.set_reals: one fmi2SetReal of `n` values. */

@@ -12,7 +12,7 @@
 #pragma STDC FP_CONTRACT OFF
 #endif
 
-/* coupling.exchange: set `target`'s inputs from the outputs connected to them; given the outputs of the step
+/* coupling.Wiring.exchange: set `target`'s inputs from the outputs connected to them; given the outputs of the step
    before (`previous`), the extrapolated ones (the wheel speeds) to mid-step, else as read. */
 static int exchange(CmRun *run, size_t target, const double *outputs, const double *previous, double t) {
     CmComponent *c = &run->fmus[target];
@@ -27,6 +27,7 @@ static int exchange(CmRun *run, size_t target, const double *outputs, const doub
         if (e->extrapolated && previous) value += 0.5 * (value - previous[at]);
         c->in_value[e->input] = value;
     }
+    if (!c->n_in) return 0;              /* Component.set_inputs: no call for an FMU without inputs */
     return cm_set_reals(run, c, t, "fmi2SetReal", c->n_in, c->in_vr, c->in_value);
 }
 
@@ -34,7 +35,7 @@ static int read_one(CmRun *run, size_t k, double t, double *outputs) {
     return cm_read(run, &run->fmus[k], t, outputs + run->fmus[k].offset);
 }
 
-/* components.read_all: every FMU's outputs at t, in ORDER. */
+/* coupling.Wiring.read_all: every FMU's outputs at t, in ORDER. */
 static int read_all(CmRun *run, double t, double *outputs) {
     size_t k;
     int status = 0;

@@ -10,7 +10,8 @@
        steps    communication steps done
        rows     rows in results.csv (0: not written, as when initialization failed)
        wall     wall time from instantiation to the end [s]
-       busy     <fmu> <wall time inside its FMI calls [s]>      one line per FMU
+       stepping wall time of the communication steps [s] (master._steps: no set-up)
+       busy     <fmu> <wall time inside its FMI calls while stepping [s]>      one line per FMU
        message
        <the message, verbatim, to the end of the output>
 
@@ -58,15 +59,22 @@ typedef struct {
     int status;        /* CM_EXIT_* */
     double t;          /* reached */
     long steps;
+    double stepping;   /* wall time of the steps [s] */
 } Outcome;
+
+#define PROGRESS_EVERY_STEPS 64      /* master.PROGRESS_EVERY_STEPS: the progress bar looks at the clock this often */
 
 /* master._steps: the communication steps from the initialized FMUs, each recorded; stops at a failure. */
 static Outcome steps(CmRun *run, CmOutputs *o) {
-    Outcome out = {0, 0.0, 0};
+    Outcome out = {0, 0.0, 0, 0.0};
     Progress progress = {0.0, 0.0, 0.0, 0};
     CmRecorder *recorder = cm_recorder_open(run);
     long k;
     int closing;
+    size_t j;
+    double start_steps;
+    for (j = 0; j < run->n_fmus; j++) run->fmus[j].busy_s = 0.0;   /* from here on: the cost per step */
+    start_steps = cm_clock();
     progress.t_end = run->t_end;
     progress.start = cm_clock();
     progress.enabled = run->progress;
@@ -85,9 +93,10 @@ static Outcome steps(CmRun *run, CmOutputs *o) {
             break;
         }
         if (!out.status) out.status = cm_recorder_sample(recorder, k + 1, o->current);
-        show(&progress, (double)(k + 1) * run->h, 0);
+        if (k % PROGRESS_EVERY_STEPS == 0) show(&progress, (double)(k + 1) * run->h, 0);
     }
     if (!out.status) {
+        out.stepping = cm_clock() - start_steps;
         out.t = (double)run->n_steps * run->h;
         out.steps = run->n_steps;
         show(&progress, out.t, 1);
@@ -99,7 +108,7 @@ static Outcome steps(CmRun *run, CmOutputs *o) {
 
 /* master.run: instantiate in ORDER, initialize, step; every FMU closed at the end. */
 static Outcome run_cosim(CmRun *run) {
-    Outcome out = {0, 0.0, 0};
+    Outcome out = {0, 0.0, 0, 0.0};
     CmOutputs o;
     double *space = calloc(3 * run->n_outputs + 3, sizeof *space);
     size_t k;
@@ -129,6 +138,8 @@ static void report(const CmRun *run, const Outcome *out, double wall) {
     printf("t\t%s\nsteps\t%ld\nrows\t%ld\n", text, out->steps, run->rows);
     cm_format_repr(wall, text);
     printf("wall\t%s\n", text);
+    cm_format_repr(out->stepping, text);
+    printf("stepping\t%s\n", text);
     for (k = 0; k < run->n_fmus; k++) {
         cm_format_repr(run->fmus[k].busy_s, text);
         printf("busy\t%s\t%s\n", run->fmus[k].name, text);
@@ -139,7 +150,7 @@ static void report(const CmRun *run, const Outcome *out, double wall) {
 
 int main(int argc, char **argv) {
     static CmRun run;                  /* static: its message buffer is large */
-    Outcome out = {0, 0.0, 0};
+    Outcome out = {0, 0.0, 0, 0.0};
     double start;
 #ifdef _WIN32
     _setmode(_fileno(stdout), _O_BINARY);    /* the report's bytes as written: no "\r\n" in the message */

@@ -1,6 +1,6 @@
 /* results.csv as the co-simulation goes. Mirrors cosim/recorder.py (ResultsRecorder: write, sample, stopped)
-   and writes the same bytes: the header and rows as Python's csv.writer (minimal quoting, "\r\n" line ends),
-   every value as Python's repr(float) (the shortest text that reads back to the same double).
+   and writes the same bytes: the header as ",".join(columns), rows with "\r\n" line ends (as csv.writer
+   wrote them), every value as Python's repr(float) (the shortest text that reads back to the same double).
 
    Rows are kept in a preallocated block of doubles and formatted when the block is full, when a second of
    wall time has passed since the last flush (a long run can be watched and plotted as it goes), at a
@@ -81,21 +81,6 @@ size_t cm_format_repr(double value, char *out) {
     return used + (size_t)sprintf(out + used, "e%c%02d", exponent < 0 ? '-' : '+', abs(exponent));
 }
 
-/* A header cell as csv.writer's QUOTE_MINIMAL writes it: quoted (quotes doubled) when it holds a comma, a
-   quote or a line break. */
-static void write_cell(FILE *file, const char *text) {
-    if (!strpbrk(text, ",\"\r\n")) {
-        fputs(text, file);
-        return;
-    }
-    fputc('"', file);
-    for (; *text; text++) {
-        if (*text == '"') fputc('"', file);
-        fputc(*text, file);
-    }
-    fputc('"', file);
-}
-
 static void write_header(CmRecorder *r) {
     size_t k, j;
     fputs("time", r->file);
@@ -106,7 +91,7 @@ static void write_header(CmRecorder *r) {
             if (!cell) continue;
             sprintf(cell, "%s.%s", c->name, c->output_names[j]);
             fputc(',', r->file);
-            write_cell(r->file, cell);
+            fputs(cell, r->file);
             free(cell);
         }
     }
