@@ -38,7 +38,7 @@ def compare_masters(scenario=None, step: float = 0.01, t_end: float | None = Non
         results["fmpy"] = master.run(scenario, fmus, Path(tmp) / "fmpy.csv", progress=False, step=step)
         results["compiled"] = native_master.run(scenario, fmus, Path(tmp) / "compiled.csv", progress=False, step=step)
         identical = (Path(tmp) / "fmpy.csv").read_bytes() == (Path(tmp) / "compiled.csv").read_bytes()
-    native = {name: native_master.all_native({name: path}) for name, path in fmus.items()}
+        native = {name: native_master.all_native({name: path}) for name, path in fmus.items()}
     out(f"   {scenario.t_end:g} s at {step * 1e3:g} ms; FMUs: "
         + ", ".join(f"{name} {'native' if n else 'pythonfmu'}" for name, n in native.items())
         + f"; results.csv of the two masters {'identical' if identical else 'DIFFERENT'}")
