@@ -16,7 +16,8 @@ from . import master, native_master
 from .scenario import load_scenario
 
 
-def _parts(result) -> dict:
+def step_costs(result) -> dict:
+    """Wall time [s] of a run's communication steps by part: each FMU's calls, then "master" (the rest)."""
     parts = dict(result.fmu_time_s)
     parts["master"] = result.stepping_s - sum(parts.values())
     return parts
@@ -51,7 +52,7 @@ def compare_masters(scenario=None, step: float = 0.01, t_end: float | None = Non
             f"{scenario.t_end / result.stepping_s:7.1f}")
     if all(r.completed for r in results.values()):
         steps = results["fmpy"].steps
-        parts = {engine: _parts(result) for engine, result in results.items()}
+        parts = {engine: step_costs(result) for engine, result in results.items()}
         out(f"   cost per communication step [us] ({steps} steps):")
         out(f"     {'':10} {'fmpy':>9} {'compiled':>9}")
         for name in parts["fmpy"]:

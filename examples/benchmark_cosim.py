@@ -24,7 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from cosim import master, native_master  # noqa: E402
+from cosim import master, native_benchmark, native_master  # noqa: E402
 from cosim.monolithic import Monolithic  # noqa: E402
 from cosim.scenario import load_scenario  # noqa: E402
 
@@ -38,19 +38,16 @@ def build(scenario, folder: Path, backend: str) -> dict:
     return fmus
 
 
-def report(label: str, scenario, result) -> float:
-    """Print a run's wall time, real-time factor and cost per step by part; returns the stepping wall time."""
+def python_backend(scenario, folder: Path, step: float):
+    """The pythonfmu FMUs on the FMPy master: wall time, real-time factor, cost per step by part."""
+    result = master.run(scenario, build(scenario, folder, "python"), folder / "results.csv", progress=False,
+                        step=step)
     assert result.completed, result.message
-    n, stepping = result.steps, result.stepping_s
-    parts = dict(result.fmu_time_s)
-    parts["master"] = stepping - sum(parts.values())
-    print(f"{label}: wall {result.wall_time_s:7.2f} s, real-time factor {scenario.t_end / result.wall_time_s:7.1f}; "
-          f"stepping {stepping:.2f} s, real-time factor {scenario.t_end / stepping:.1f} (the rest: instantiation "
-          "and initialization)")
-    print("   cost per communication step: " + ", ".join(f"{name} {seconds / n * 1e6:.1f} us"
-                                                        for name, seconds in parts.items())
-          + f"; total {stepping / n * 1e6:.1f} us")
-    return stepping
+    parts = native_benchmark.step_costs(result)
+    print(f"   fmpy     master, pythonfmu FMUs: wall {result.wall_time_s:7.2f} s, real-time factor "
+          f"{scenario.t_end / result.wall_time_s:7.1f}; per step [us]: "
+          + ", ".join(f"{name} {seconds / result.steps * 1e6:.1f}" for name, seconds in parts.items()))
+    return result
 
 
 def main(argv=None):
@@ -64,25 +61,20 @@ def main(argv=None):
     if args.t_end:
         scenario = replace(scenario, t_end=args.t_end)
     print(f"default scenario, {scenario.t_end:g} s at {args.step * 1e3:g} ms")
-    walls = {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        for backend in ("native",) + (() if args.skip_python else ("python",)):
-            fmus = build(scenario, tmp / backend, backend)
-            result = master.run(scenario, fmus, tmp / f"{backend}.csv", progress=False, step=args.step)
-            walls[backend] = report(f"FMPy master, {backend} FMUs", scenario, result)
-            if backend == "native":
-                compiled = native_master.run(scenario, fmus, tmp / "compiled.csv", progress=False, step=args.step)
-                walls["compiled"] = report("compiled path (C master), native FMUs", scenario, compiled)
+        native = native_benchmark.compare_masters(scenario, args.step, fmus=build(scenario, tmp / "native", "native"))
+        walls = {"native FMUs, FMPy master": native["fmpy"].wall_time_s,
+                 "native FMUs, compiled master": native["compiled"].wall_time_s}
+        if not args.skip_python:
+            walls["pythonfmu FMUs, FMPy master"] = python_backend(scenario, tmp / "python", args.step).wall_time_s
         start = time.perf_counter()
         Monolithic(scenario).run()
-        walls["monolithic"] = time.perf_counter() - start
-        print(f"monolithic reference (one ODE, LSODA): wall {walls['monolithic']:7.2f} s, real-time factor "
-              f"{scenario.t_end / walls['monolithic']:7.1f}")
-        print("wall-time ratios of this run: " + ", ".join(
-            f"{a} / {b} {walls[a] / walls[b]:.3g}" for a, b in (("python", "native"), ("native", "compiled"),
-                                                                 ("monolithic", "native"),
-                                                                 ("monolithic", "compiled")) if a in walls))
+        walls["monolithic reference"] = time.perf_counter() - start
+        print(f"   monolithic reference (one ODE, LSODA rtol 1e-8): wall {walls['monolithic reference']:7.2f} s, "
+              f"real-time factor {scenario.t_end / walls['monolithic reference']:7.1f}")
+        print("   wall time against the native FMUs on the compiled master (one run): "
+              + ", ".join(f"{name} {wall / walls['native FMUs, compiled master']:.2f}x" for name, wall in walls.items()))
         cycle = load_scenario(LONG_CYCLE)
         fmus = master.build_fmus(cycle, tmp / "cycle")
         start = time.perf_counter()
@@ -90,8 +82,9 @@ def main(argv=None):
         wall = time.perf_counter() - start
         assert long_run.completed, long_run.message
         print(f"one {cycle.t_end:g} s cycle ({LONG_CYCLE.parent.name}/), default vehicle and powertrain, compiled "
-              f"path: {wall * 1e3:.0f} ms wall including process start and results file ({long_run.steps} steps, "
-              f"real-time factor {cycle.t_end / wall:.0f}); a 1-D quasi-static tool (FASTSim): about 40 ms")
+              f"master: {wall * 1e3:.0f} ms wall including process start and results file ({long_run.steps} steps, "
+              f"real-time factor {cycle.t_end / wall:.0f}, {long_run.final['driver.distance']:.0f} m); a 1-D "
+              "quasi-static tool (FASTSim, 1369 s cycle): about 40 ms")
 
 
 if __name__ == "__main__":

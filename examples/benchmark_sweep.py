@@ -1,11 +1,18 @@
-"""Benchmark of sizing studies: throughput with 1 and 2 local worker processes (prints numbers; not a test).
+"""Benchmark of sizing studies: points per minute by FMU backend and master (prints numbers; not a test).
 
-The same 8-point grid (4 gear ratios x 2 payloads on the default field's
-first 20 s) run into fresh directories with 1 and then 2 workers, in this
-run; FMU builds are done before the clock starts (prepare), so the numbers
-are co-simulation throughput. Target: at least 1.8x with 2 workers.
+Two studies, each run into fresh directories in this run, FMU builds done before the clock starts
+(``prepare``), so the numbers are co-simulation throughput (a point's run, its results file and KPIs):
 
-Run:  python examples/benchmark_sweep.py [--t-end 20]
+* ``examples/studies/battery_gearing.toml`` (18 points of the default field's first 40 s);
+* the 8-point benchmark grid below (4 gear ratios x 2 payloads on the first 20 s).
+
+For each: one worker with the pythonfmu FMUs on the FMPy master (the system before the native FMUs), the
+native FMUs on the FMPy master, the native FMUs on the compiled master (the studies' default), and the
+compiled master with two workers (target: at least 1.8x one worker). Targets (issue 14): the compiled path
+at least 50x the pythonfmu points per minute, the FMPy master with native FMUs at least 25x.
+
+Run:  python examples/benchmark_sweep.py [--skip-python]
+Machines here are shared and noisy: compare the ratios of one run.
 """
 from __future__ import annotations
 
@@ -13,19 +20,21 @@ import argparse
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from gnt_studies.study import load_study  # noqa: E402
 from gnt_studies.executors import local_results  # noqa: E402
 from gnt_studies.runner import prepare  # noqa: E402
+from gnt_studies.study import load_study  # noqa: E402
 
-STUDY = """[study]
+STUDIES = Path(__file__).resolve().parent / "studies"
+BENCHMARK_STUDY = """[study]
 base = "{base}"
 design = "grid"
 [fixed]
-"simulation.t_end_s" = {t_end}
+"simulation.t_end_s" = 20.0
 [[factor]]
 key = "powertrain.gearbox.ratio"
 values = [65.0, 75.0, 85.0, 95.0]
@@ -33,28 +42,46 @@ values = [65.0, 75.0, 85.0, 95.0]
 key = "vehicle.payload_kg"
 values = [0.0, 30.0]
 """
+# (label, FMU backend, engine, workers)
+RUNS = (("pythonfmu FMUs, FMPy master", "python", "fmpy", 1), ("native FMUs, FMPy master", "native", "fmpy", 1),
+        ("native FMUs, compiled master", "native", "compiled", 1),
+        ("native FMUs, compiled master, 2 workers", "native", "compiled", 2))
+
+
+def points_per_minute(study, folder: Path, backend: str, engine: str, workers: int) -> tuple[float, int, int]:
+    """(points per minute, points, points ok) of one run of the study."""
+    jobs, invalid, _ = prepare(replace(study, engine=engine), folder, log=lambda m: None, backend=backend)
+    assert not invalid, invalid
+    assert all(job.engine == engine for job in jobs)
+    start = time.perf_counter()
+    rows = list(local_results(jobs, workers))
+    wall = time.perf_counter() - start
+    return len(rows) / wall * 60.0, len(rows), sum(r["status"] == "ok" for r in rows)
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--t-end", type=float, default=20.0, help="mission length per point [s]")
+    parser.add_argument("--skip-python", action="store_true", help="leave out the pythonfmu FMUs (slow)")
     args = parser.parse_args(argv)
-    base = Path(__file__).resolve().parent / "studies" / "short_mission.toml"
-    rates = {}
+    sys.stdout.reconfigure(line_buffering=True)
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "study.toml"
-        path.write_text(STUDY.format(base=base, t_end=args.t_end))
-        study = load_study(path)
-        for workers in (1, 2):
-            jobs, _, _ = prepare(study, Path(tmp) / f"w{workers}", log=lambda m: None)
-            start = time.perf_counter()
-            rows = list(local_results(jobs, workers))
-            wall = time.perf_counter() - start
-            ok = sum(r["status"] == "ok" for r in rows)
-            rates[workers] = len(rows) / wall * 60.0
-            print(f"{workers} worker(s): {len(rows)} points ({ok} ok) of {args.t_end:g} s in {wall:.1f} s: "
-                  f"{rates[workers]:.1f} points/min", flush=True)
-    print(f"speed-up with 2 workers: {rates[2] / rates[1]:.2f}x (target >= 1.8x)")
+        tmp = Path(tmp)
+        (tmp / "benchmark.toml").write_text(BENCHMARK_STUDY.format(base=STUDIES / "short_mission.toml"))
+        for path in (STUDIES / "battery_gearing.toml", tmp / "benchmark.toml"):
+            study = load_study(path)
+            print(f"{path.name}:")
+            rates = {}
+            for k, (label, backend, engine, workers) in enumerate(RUNS):
+                if args.skip_python and backend == "python":
+                    continue
+                rate, n, ok = points_per_minute(study, tmp / f"{path.stem}-{k}", backend, engine, workers)
+                rates[label] = rate
+                print(f"   {label:42} {n} points ({ok} ok): {rate:8.1f} points/min")
+            base = rates.get(RUNS[0][0])
+            if base:
+                print(f"   against the pythonfmu FMUs: FMPy master {rates[RUNS[1][0]] / base:.1f}x (target 25x), "
+                      f"compiled master {rates[RUNS[2][0]] / base:.1f}x (target 50x)")
+            print(f"   2 workers against 1 (compiled): {rates[RUNS[3][0]] / rates[RUNS[2][0]]:.2f}x (target 1.8x)")
 
 
 if __name__ == "__main__":

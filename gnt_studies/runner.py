@@ -115,8 +115,10 @@ def _compiled_master_error(cache: dict) -> str:
 
 
 # ------------------------------------------------------------------ preparing
-def prepare(study: Study, out_dir: Path, log=print, skip=frozenset()) -> tuple[list[PointJob], list[dict], list]:
-    """Variant files, validation and FMU builds for the points not in ``skip``.
+def prepare(study: Study, out_dir: Path, log=print, skip=frozenset(),
+            backend: str | None = None) -> tuple[list[PointJob], list[dict], list]:
+    """Variant files, validation and FMU builds for the points not in ``skip`` (every FMU with ``backend``,
+    "native" or "python"; None: each FMU's default, :data:`cosim.master.BACKEND`).
 
     Returns (jobs to run, rows of points that cannot run, the ids of every
     point of the design).
@@ -147,7 +149,8 @@ def prepare(study: Study, out_dir: Path, log=print, skip=frozenset()) -> tuple[l
                 key = (kind, digest)
                 if key not in built:
                     log(f"building {FMU_NAME[kind]} FMU for structure {digest}")
-                    built[key] = str(master.build_fmu(FMU_NAME[kind], scenario, out_dir / "fmus" / kind / digest))
+                    built[key] = str(master.build_fmu(FMU_NAME[kind], scenario, out_dir / "fmus" / kind / digest,
+                                                      backend))
                 fmus[FMU_NAME[kind]] = built[key]
         except (BuildError, ConfigError, RuntimeError) as exc:
             invalid.append({"id": pid, "changes": changes, "status": "failed", "error": f"FMU build: {exc}"})
