@@ -16,6 +16,7 @@ Machines here are shared and noisy: compare the ratios of one run.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import tempfile
 import time
@@ -27,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from cosim import master, native_benchmark, native_master  # noqa: E402
 from cosim.monolithic import Monolithic  # noqa: E402
 from cosim.scenario import load_scenario  # noqa: E402
+from cosim.summary import summarize  # noqa: E402
 
 LONG_CYCLE = Path(__file__).resolve().parent / "long_cycle" / "scenario.toml"
 
@@ -50,6 +52,17 @@ def python_backend(scenario, folder: Path, step: float):
     return result
 
 
+def agreement(native, python) -> None:
+    """Print how far the two backends' results are apart (issue 14: energies within 0.1 %, position 1 cm)."""
+    ours, theirs = summarize(native.final, native.initial), summarize(python.final, python.initial)
+    moved = math.hypot(native.final["gnt.x0"] - python.final["gnt.x0"], native.final["gnt.y0"] - python.final["gnt.y0"])
+    print("   native against pythonfmu FMUs: " + ", ".join(
+        f"{key} {ours[key]:.6g} / {theirs[key]:.6g} J ({(ours[key] - theirs[key]) / theirs[key]:+.1e})"
+        for key in ("E_batt_J", "E_regen_batt_J"))
+          + f"; final position {moved * 1e3:.3g} mm apart; energy closure {ours['energy_closure_rel_error']:.2e} / "
+          f"{theirs['energy_closure_rel_error']:.2e}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--t-end", type=float, default=None, help="simulate only this long [s]")
@@ -67,7 +80,9 @@ def main(argv=None):
         walls = {"native FMUs, FMPy master": native["fmpy"].wall_time_s,
                  "native FMUs, compiled master": native["compiled"].wall_time_s}
         if not args.skip_python:
-            walls["pythonfmu FMUs, FMPy master"] = python_backend(scenario, tmp / "python", args.step).wall_time_s
+            python = python_backend(scenario, tmp / "python", args.step)
+            walls["pythonfmu FMUs, FMPy master"] = python.wall_time_s
+            agreement(native["fmpy"], python)
         start = time.perf_counter()
         Monolithic(scenario).run()
         walls["monolithic reference"] = time.perf_counter() - start

@@ -261,6 +261,28 @@ def test_ssp_export_runs_in_fmpy_and_libcosim_as_the_master(short_run, tmp_path)
     assert res["powertrain.SOC"][-1] == pytest.approx(jacobi.final["powertrain.SOC"], rel=1e-7)
 
 
+def test_native_and_python_backends_agree(short_run, tmp_path):
+    """The short run (native FMUs, the default) against the same scenario with the pythonfmu FMUs: energy drawn
+    and recovered within 0.1 %, the final position within 1 cm, both energy closures within 1e-4."""
+    from cosim import master
+    from cosim.scenario import load_scenario
+    from cosim.summary import summarize
+
+    scenario = load_scenario(short_run.parent / "scenario.toml")
+    python = master.build_fmus(scenario, tmp_path / "fmus", dict.fromkeys(master.ORDER, "python"))
+    theirs = master.run(scenario, python, tmp_path / "python.csv", progress=False)
+    assert theirs.completed, theirs.message
+    ours = json.loads((short_run / "summary.json").read_text())
+    summary = summarize(theirs.final, theirs.initial)
+    print("native / python: E_batt", ours["E_batt_J"], summary["E_batt_J"], "E_regen_batt", ours["E_regen_batt_J"],
+          summary["E_regen_batt_J"], "closure", ours["energy_closure_rel_error"], summary["energy_closure_rel_error"])
+    assert ours["E_batt_J"] == pytest.approx(summary["E_batt_J"], rel=1e-3)
+    assert ours["E_regen_batt_J"] == pytest.approx(summary["E_regen_batt_J"], rel=1e-3) and summary["E_regen_batt_J"] > 1.0
+    final = read_csv(short_run / "results.csv")
+    assert math.hypot(final["gnt.x0"][-1] - theirs.final["gnt.x0"], final["gnt.y0"][-1] - theirs.final["gnt.y0"]) < 0.01
+    assert abs(ours["energy_closure_rel_error"]) < 1e-4 and abs(summary["energy_closure_rel_error"]) < 1e-4
+
+
 def test_coupling_converges_as_the_step_shrinks(short_run, tmp_path):
     """Gauss-Seidel at 20, 10 and 5 ms against 2.5 ms: the error falls with the step."""
     from dataclasses import replace
