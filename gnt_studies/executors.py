@@ -23,7 +23,6 @@ def local_results(jobs, workers: int, attempts: int = 3, function=None):
         for job in jobs:
             yield function(job)
         return
-    import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
@@ -31,8 +30,7 @@ def local_results(jobs, workers: int, attempts: int = 3, function=None):
     pending = list(jobs)
     while pending:
         retry = []
-        # spawned, not forked: pythonfmu keeps one interpreter per process
-        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=_start_method(pending)) as pool:
             futures = {pool.submit(function, job): job for job in pending}
             try:
                 for future in as_completed(futures):
@@ -49,6 +47,18 @@ def local_results(jobs, workers: int, attempts: int = 3, function=None):
                 for future in futures:
                     future.cancel()
         pending = retry
+
+
+def _start_method(jobs):
+    """How the worker processes start: forked where the platform can and every point runs on the compiled
+    master (its FMUs load in the master's own process, none in the worker: forking saves each worker the
+    imports, about a second, which is several points' work); else spawned (pythonfmu keeps one interpreter
+    per process, so an FMPy point needs a fresh one)."""
+    import multiprocessing
+
+    fork = "fork" in multiprocessing.get_all_start_methods()
+    compiled = all(getattr(job, "engine", "fmpy") == "compiled" for job in jobs)
+    return multiprocessing.get_context("fork" if fork and compiled else "spawn")
 
 
 def dask_results(jobs, scheduler, function=None):
