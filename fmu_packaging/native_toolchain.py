@@ -16,8 +16,8 @@ the project's ``.venv``, or ``zig`` on PATH; :func:`install_zig` (and ``scripts/
 ``ziglang`` into the project's ``.venv``. Every failure is a :class:`ToolchainError` (a
 :class:`~fmu_packaging.recipe.BuildError`) whose message has the command and the compiler's output.
 
-:func:`build_native_fmu` compiles the shared FMI 2 wrapper (``build/native/fmi2/``) with a model's
-sources for both platforms and zips the FMU.
+:func:`build_native_fmu` compiles the shared FMI 2 wrapper (``build/native/fmi2/``: :func:`wrapper_sources`,
+the FMI functions and the Python-worded message text) with a model's sources for both platforms and zips the FMU.
 """
 from __future__ import annotations
 
@@ -40,6 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FMI2_DIR = ROOT / "build" / "native" / "fmi2"        # the wrapper shared by the native FMUs
 FMI2_INCLUDE = FMI2_DIR / "include"                 # the FMI 2.0 headers (2-clause BSD, as shipped by FMPy)
 FMI2_WRAPPER = FMI2_DIR / "fmw_fmi2.c"
+FMI2_TEXT = FMI2_DIR / "fmw_text.c"                 # the Python-worded numbers and messages every model's checks use
 ZIG_VERSION = "0.17.0"                              # the PyPI ziglang that install_zig installs
 
 # FMI platform folder -> (zig target triple, file suffix)
@@ -245,9 +246,14 @@ def build_tag(files: Iterable[Path | str], extra: str = "") -> str:
     return digest.hexdigest()[:16]
 
 
+def wrapper_sources() -> list[Path]:
+    """The shared wrapper's C sources, compiled into every native FMU (and into the tests' gcc builds of one)."""
+    return [FMI2_WRAPPER, FMI2_TEXT]
+
+
 def wrapper_files() -> list[Path]:
-    """The shared wrapper's source and headers."""
-    return [FMI2_WRAPPER, FMI2_DIR / "fmw_model.h", *sorted(FMI2_INCLUDE.glob("*.h"))]
+    """The shared wrapper's sources and headers."""
+    return [*wrapper_sources(), FMI2_DIR / "fmw_model.h", FMI2_DIR / "fmw_text.h", *sorted(FMI2_INCLUDE.glob("*.h"))]
 
 
 def build_native_fmu(model_description: Path | str, sources: Sequence[Path | str], out: Path | str,
@@ -273,7 +279,7 @@ def build_native_fmu(model_description: Path | str, sources: Sequence[Path | str
         for target in targets:
             suffix = TARGETS.get(target, ("", ""))[1]
             binaries[f"binaries/{target}/{identifier}{suffix}"] = compile_native(
-                [FMI2_WRAPPER, *sources], includes, target, Path(tmp) / target / f"{identifier}{suffix}",
+                [*wrapper_sources(), *sources], includes, target, Path(tmp) / target / f"{identifier}{suffix}",
                 all_defines, zig=zig)
         partial = Path(tmp) / out.name
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:

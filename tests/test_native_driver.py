@@ -881,7 +881,7 @@ def test_sources_and_generated_data_compile_without_warnings(driver_paths, tmp_p
     data = tmp_path / "driver_fmu_data.c"
     data.write_text(nd.driver_data_source(spec, nd.driver_scalars(spec), name))
     defines = ['-DFMW_MODEL_IDENTIFIER="Driver"', '-DFMW_GUID="{test}"', '-DFMW_BUILD_TAG="test"']
-    done = compile_c([nt.FMI2_WRAPPER, *nd.c_sources(), data], tmp_path / "Driver.so",
+    done = compile_c([*nt.wrapper_sources(), *nd.c_sources(), data], tmp_path / "Driver.so",
                      include=[nt.FMI2_DIR, nt.FMI2_INCLUDE, nd.FMU_DIR, nd.DRIVER_DIR],
                      flags=("-O2", "-shared", "-fPIC", "-std=c99", "-Wall", "-Wextra", "-Werror", *defines))
     assert done.returncode == 0, done.stderr

@@ -686,7 +686,7 @@ def test_sources_and_generated_data_compile_without_warnings(lugre_file, tmp_pat
                 native_build.MECHANICS_DIR, native_build.SOLVERS_DIR]
     defines = [f"-DGNT_VEHICLE_N_STATES={len(me.states)}", f"-DGNT_VEHICLE_N_EVENT_INDICATORS={me.event_indicators}",
                '-DFMW_MODEL_IDENTIFIER="GNTVehicle"', '-DFMW_GUID="{g}"', '-DFMW_BUILD_TAG="t"']
-    sources = [native_toolchain.FMI2_WRAPPER, *native_build.c_sources(), data,
+    sources = [*native_toolchain.wrapper_sources(), *native_build.c_sources(), data,
                native_build.VEHICLE_DIR / "host.c"]
     proc = subprocess.run([gcc, "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-O2", "-fsyntax-only",
                            *(f"-I{d}" for d in includes), *defines, *map(str, sources)], capture_output=True, text=True)

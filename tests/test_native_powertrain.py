@@ -381,7 +381,7 @@ def test_sources_compile_without_warnings(tmp_path):
     me, states = npt.model_exchange(len(scalars))
     variables = {**__import__("fmu_packaging.recipes", fromlist=["x"])._powertrain("husky_24V_map").variables, **states}
     (tmp_path / "powertrain_data.c").write_text(npt.data_source(pt, raw, scalars, variables, len(me.states)))
-    sources = [nt.FMI2_WRAPPER, *npt.c_sources(), tmp_path / "powertrain_data.c", npt.FMU_DIR / "host.c"]
+    sources = [*nt.wrapper_sources(), *npt.c_sources(), tmp_path / "powertrain_data.c", npt.FMU_DIR / "host.c"]
     proc = subprocess.run([gcc, "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-O2", "-fsyntax-only",
                            *(f"-I{d}" for d in (nt.FMI2_DIR, nt.FMI2_INCLUDE, *npt.include_dirs())),
                            '-DFMW_MODEL_IDENTIFIER="Powertrain"', '-DFMW_GUID="{g}"', '-DFMW_BUILD_TAG="t"',

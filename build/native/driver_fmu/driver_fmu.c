@@ -155,7 +155,7 @@ static int non_finite_outputs(const DriverFmu *f, char *buf, size_t len)
     for (k = 0; k < DRIVER_N_OUTPUTS; k++)
         if (!isfinite(f->out[k]) && used < len) {
             used += (size_t)snprintf(buf + used, len - used, "%s%s = %s", bad ? ", " : "", D->output_names[k],
-                                     driver_py_repr(f->out[k], value, sizeof value));
+                                     fmw_py_repr(f->out[k], value, sizeof value));
             bad++;
         }
     return bad;
@@ -216,7 +216,7 @@ static fmi2Status non_finite_output(FmwInstance *fi, const char *name, double va
 {
     char text[40];
     fmw_log(fi, fmi2Error, "output %s = %s is not finite (the driver's command for the inputs as set)", name,
-            driver_py_repr(value, text, sizeof text));
+            fmw_py_repr(value, text, sizeof text));
     return fmi2Error;
 }
 

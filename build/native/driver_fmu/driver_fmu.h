@@ -14,6 +14,7 @@
 
 #include "driver_fmu_data.h"
 #include "fmw_model.h"
+#include "fmw_text.h"
 #include "model.h"
 
 typedef struct {
@@ -32,10 +33,6 @@ typedef struct {
     double out[DRIVER_N_OUTPUTS];
     int cycle_done;
 } DriverFmu;
-
-/* Python's repr(float) and gnt_kit.config_files.fmt, into buf. */
-const char *driver_py_repr(double v, char *buf, size_t len);
-const char *driver_py_fmt(double v, char *buf, size_t len);
 
 /* The problem of input k at value u ("v0 = nan: must be finite", "... above its bound max = 1000 m/s"), as
    ProjectSlave._bound_problems; 0 if it keeps its rules. */

@@ -17,13 +17,10 @@
 #define DRIVER_N_INPUTS 5
 #define DRIVER_N_OUTPUTS 4
 
-/* the rule of a [controller] key (gnt_kit.config_files.number) */
-enum { DRIVER_RULE_FINITE = 1, DRIVER_RULE_POSITIVE = 2, DRIVER_RULE_NONNEGATIVE = 3 };
-
 typedef struct {
     const char *name;        /* the driver file's key path, e.g. "controller.mass_kg" */
     const char *unit;        /* FMI unit */
-    int rule;                /* DRIVER_RULE_* */
+    int rule;                /* FMW_RULE_* of fmw_text.h (gnt_kit.config_files.number) */
     double min, max;         /* the declared range: config's "must lie in [min, max]" and the model description */
 } driver_parameter_info;
 

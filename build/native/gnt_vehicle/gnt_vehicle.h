@@ -17,6 +17,7 @@
 
 #include "dop853.h"
 #include "fmw_model.h"
+#include "fmw_text.h"
 #include "gnt_vehicle_data.h"
 #include "model.h"
 #include "rodas5p.h"
@@ -63,11 +64,6 @@ typedef struct GntVehicle {
 } GntVehicle;
 
 /* ------------------------------------------------------------------ checks.c */
-
-/* Python's repr(float) (shortest round trip), gnt_kit.config_files.fmt and format(v, "g"), into buf. */
-const char *gnt_py_repr(double v, char *buf, size_t len);
-const char *gnt_py_fmt(double v, char *buf, size_t len);
-const char *gnt_py_g(double v, char *buf, size_t len);
 
 /* The problem of input k at value u ("tau_r0 = nan: must be finite", "... above its bound max = ..."), as
    ProjectSlave._bound_problems; 0 if it keeps its rules. */

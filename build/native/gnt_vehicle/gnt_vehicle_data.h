@@ -17,9 +17,6 @@
 
 #include <stddef.h>
 
-/* the rule of a vehicle-file key (gnt_fmu/keys.py, gnt_kit.config_files.number) */
-enum { GNT_RULE_NONE = 0, GNT_RULE_FINITE = 1, GNT_RULE_POSITIVE = 2, GNT_RULE_NONNEGATIVE = 3 };
-
 /* check_order entry of the LuGre rule mu_c <= mu_s of terrain.lugre (gnt_fmu.surfaces.lugre_overrides) */
 #define GNT_CHECK_LUGRE_ORDER (-1)
 
@@ -27,7 +24,7 @@ typedef struct {
     const char *name;        /* the vehicle file's key path, e.g. "segment[2].m" */
     const char *unit;        /* FMI unit, "1" for none */
     int slot;                /* index in the value vector */
-    int rule;                /* GNT_RULE_* */
+    int rule;                /* FMW_RULE_* of fmw_text.h (gnt_fmu/keys.py, gnt_kit.config_files.number) */
     double min, max;         /* declared bounds (model description) */
 } gnt_parameter_info;
 

@@ -12,9 +12,6 @@
 
 #include <stddef.h>
 
-/* the rule of a powertrain-file key (powertrain/config.py _checked, gnt_kit.config_files.number) */
-enum { PT_RULE_NONE = 0, PT_RULE_FINITE = 1, PT_RULE_POSITIVE = 2, PT_RULE_NONNEGATIVE = 3 };
-
 /* check_order entries that are not a parameter: the OCV table's rules, the battery's rules over several keys */
 #define PT_CHECK_OCV (-1)
 #define PT_CHECK_BATTERY (-2)
@@ -23,7 +20,7 @@ typedef struct {
     const char *name;        /* the powertrain file's key path, e.g. "motor.Ra_ohm", "battery.ocv_V[3]" */
     const char *unit;        /* FMI unit, "1" for none */
     int slot;                /* index in the value vector */
-    int rule;                /* PT_RULE_* of the key (after fraction -> "> 0", unit -> ">= 0") */
+    int rule;                /* FMW_RULE_* of fmw_text.h (after fraction -> "> 0", unit -> ">= 0") */
     double rule_max;         /* the key's upper bound, checked by the file's validation (HUGE_VAL: none) */
     double min, max;         /* declared bounds (model description) */
 } pt_parameter_info;

@@ -16,6 +16,7 @@
 
 #include "dop853.h"
 #include "fmw_model.h"
+#include "fmw_text.h"
 #include "model.h"
 #include "powertrain_data.h"
 #include "rodas5p.h"
@@ -62,9 +63,6 @@ typedef struct PtFmu {
 } PtFmu;
 
 /* ------------------------------------------------------------------ checks.c */
-const char *pt_py_repr(double v, char *buf, size_t len);
-const char *pt_py_fmt(double v, char *buf, size_t len);
-const char *pt_py_g(double v, char *buf, size_t len);
 /* the problem of input k at value u, as ProjectSlave._bound_problems; 0 if it keeps its rules */
 int pt_input_problem(int k, double u, char *buf, size_t len);
 /* the parameters as fmi2ExitInitializationMode of the Python backend checks them (powertrain_from_dict's
