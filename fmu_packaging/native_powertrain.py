@@ -22,19 +22,15 @@ the Python backend; every other constant is an FMU parameter.
 """
 from __future__ import annotations
 
-import hashlib
 import math
-import html
-import tempfile
-import uuid
-from dataclasses import dataclass, fields
-from datetime import datetime, timezone
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 
-from . import native_toolchain
+from . import native_fmu, native_toolchain
 from .model_description import ModelExchange, Scalar, slave_scalars
+from .native_fmu import StateName, c_double, c_string
 
 ROOT = Path(__file__).resolve().parents[1]
 NATIVE = ROOT / "build" / "native"
@@ -52,10 +48,8 @@ MODES = {"physical": 0, "map": 1, "lumped": 2}
 HEADER = 51                                            # PT_P_HEADER
 BASES = {"P_aux_W": 2, "motor": 3, "gearbox": 12, "chopper": 15, "lumped": 22, "battery": 29}
 N_OCV, N_SPEED, N_TORQUE, BASE_TORQUE, BASE_SPEED = 46, 47, 48, 49, 50
-RULES = {"finite": 1, "> 0": 2, ">= 0": 3}             # PT_RULE_* of powertrain_data.h
+RULES = native_fmu.RULES                               # FMW_RULE_* of build/native/fmi2/fmw_text.h
 CHECK_OCV, CHECK_BATTERY = -1, -2                      # check_order markers: the OCV table, the battery's cross rules
-MINIMUM_HOST = ("Linux x86_64 with glibc 2.17 or later (RHEL/CentOS 7, Ubuntu 14.04, Debian 8 and newer); "
-                "Windows 10 or later, x64, with the universal C runtime (part of Windows 10)")
 
 
 # ------------------------------------------------------------------------------ the packed parameter array
@@ -124,14 +118,6 @@ def powertrain_scalars(raw: dict) -> list[Scalar]:
                          lambda name: float(get_key_path(raw, name)))
 
 
-@dataclass(frozen=True)
-class StateName:
-    name: str
-    unit: str
-    der_unit: str
-    description: str
-
-
 def state_names() -> list[StateName]:
     """The continuous states of Model Exchange in state-vector order: powertrain.model STATE_NAMES and
     ENERGY_NAMES, then the energy each regeneration limit took (the E_lost_* outputs)."""
@@ -152,21 +138,7 @@ def state_names() -> list[StateName]:
 def model_exchange(first_vr: int) -> tuple[ModelExchange, dict]:
     """The ``<ModelExchange>`` declaration (states from ``first_vr`` on, then their derivatives) and the
     :class:`gnt_kit.variables.Variable` of each for the model-description writer."""
-    from gnt_kit.variables import Variable
-
-    names = state_names()
-    n = len(names)
-    states, derivatives, variables = [], [], {}
-    for k, s in enumerate(names):
-        states.append(Scalar(s.name, first_vr + k, "Real", "local", "continuous", "calculated",
-                             description=f"continuous state: {s.description}"))
-        variables[s.name] = Variable(s.name, s.unit, f"continuous state: {s.description}")
-    for k, s in enumerate(names):
-        der = f"der({s.name})"
-        derivatives.append(Scalar(der, first_vr + n + k, "Real", "local", "continuous", "calculated",
-                                  description=f"time derivative of {s.name}", derivative=first_vr + k + 1))
-        variables[der] = Variable(der, s.der_unit, f"time derivative of {s.name}")
-    return ModelExchange(tuple(states), tuple(derivatives)), variables
+    return native_fmu.model_exchange(state_names(), first_vr)
 
 
 # ------------------------------------------------------------------------------ the generated C source
@@ -197,21 +169,6 @@ def _rule(name: str) -> tuple[int, float]:
     return RULES[rule], declared.max
 
 
-def _c_double(value: float) -> str:
-    if math.isinf(value):
-        return "HUGE_VAL" if value > 0 else "-HUGE_VAL"
-    return repr(float(value))
-
-
-def _c_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
-def _rows(items, per_line: int = 4) -> str:
-    items = list(items)
-    return "\n".join("    " + ", ".join(items[k:k + per_line]) + "," for k in range(0, len(items), per_line))
-
-
 def data_source(pt, raw: dict, scalars: list[Scalar], variables: dict, n_states: int) -> str:
     """``powertrain_data.c`` of one powertrain: the ``powertrain_data`` record of powertrain_data.h."""
     from powertrain.variables import INPUTS
@@ -230,9 +187,9 @@ def data_source(pt, raw: dict, scalars: list[Scalar], variables: dict, n_states:
     rows = []
     for sc in params:
         var, (rule, rule_max) = variables[sc.name], _rule(sc.name)
-        rows.append(f"    {{{_c_string(sc.name)}, {_c_string(var.unit)}, {slots[sc.name]}, {rule}, "
-                    f"{_c_double(rule_max)}, {_c_double(var.min)}, {_c_double(var.max)}}},")
-    inputs = [f"    {{{_c_string(v.name)}, {_c_string(v.unit)}, {_c_double(v.min)}, {_c_double(v.max)}}},"
+        rows.append(f"    {{{c_string(sc.name)}, {c_string(var.unit)}, {slots[sc.name]}, {rule}, "
+                    f"{c_double(rule_max)}, {c_double(var.min)}, {c_double(var.max)}}},")
+    inputs = [f"    {{{c_string(v.name)}, {c_string(v.unit)}, {c_double(v.min)}, {c_double(v.max)}}},"
               for v in INPUTS]
     first = {kind: next(sc.vr for sc in outputs if sc.type == kind) for kind in ("Real", "Boolean", "Integer")}
     ocv = [index[f"battery.ocv_V[{k}]"] for k in range(n_ocv)]
@@ -242,7 +199,7 @@ def data_source(pt, raw: dict, scalars: list[Scalar], variables: dict, n_states:
 #include "powertrain_data.h"
 
 static const double DEFAULTS[{values.size}] = {{
-{_rows(map(_c_double, values))}
+{native_fmu.rows(map(c_double, values))}
 }};
 
 static const pt_parameter_info PARAMETERS[{len(params)}] = {{
@@ -250,11 +207,11 @@ static const pt_parameter_info PARAMETERS[{len(params)}] = {{
 }};
 
 static const int CHECK_ORDER[{len(order)}] = {{
-{_rows(map(str, order), 16)}
+{native_fmu.rows(map(str, order), 16)}
 }};
 
 static const int OCV_PARAMETERS[{n_ocv}] = {{
-{_rows(map(str, ocv), 16)}
+{native_fmu.rows(map(str, ocv), 16)}
 }};
 
 static const pt_input_info INPUTS[4] = {{
@@ -262,7 +219,7 @@ static const pt_input_info INPUTS[4] = {{
 }};
 
 static const char *const OUTPUT_NAMES[{len(outputs)}] = {{
-{_rows((_c_string(sc.name) for sc in outputs), 6)}
+{native_fmu.rows((c_string(sc.name) for sc in outputs), 6)}
 }};
 
 const pt_data_t powertrain_data = {{
@@ -290,32 +247,13 @@ def include_dirs() -> list[Path]:
     return [FMU_DIR, MODEL_DIR, SOLVERS_DIR]
 
 
-def _default_experiment() -> dict[str, str]:
-    """The Python slave's default experiment, in pythonfmu's text (``str`` of each number)."""
-    from .powertrain_slave import PowertrainSlave
-
-    de = PowertrainSlave.default_experiment
-    return {"startTime": str(de.start_time), "stopTime": str(de.stop_time), "stepSize": str(de.step_size),
-            "tolerance": str(de.tolerance)}
-
-
-def _guid(*parts: bytes) -> str:
-    """A GUID from the build's inputs: the same sources and file give the same GUID (reproducible)."""
-    digest = hashlib.sha256(b"\0".join(parts)).hexdigest()
-    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "gnt-fmu:native-powertrain:" + digest)) + "}"
-
-
 def documentation(title: str, variables: dict, tag_note: str) -> str:
     """documentation/index.html: what the FMU does, the minimum host, every variable."""
-    from gnt_fmu import __version__
+    return native_fmu.documentation(MODEL_IDENTIFIER, title, tag_note, ABOUT, variables)
 
-    from .recipe import variables_table_html
 
-    return f"""<!DOCTYPE html>
-<html><head><meta charset="utf-8"><title>{MODEL_IDENTIFIER}</title></head><body>
-<h1>{html.escape(title)}</h1>
-<p>gnt-fmu {__version__}, native build ({html.escape(tag_note)}).</p>
-<p>Two brushed DC motors with gearboxes, their choppers and one battery pack as an FMI 2.0 FMU with both
+# what documentation/index.html says of the FMU (native_fmu.documentation adds the host and the variables)
+ABOUT = """<p>Two brushed DC motors with gearboxes, their choppers and one battery pack as an FMI 2.0 FMU with both
 interfaces, compiled from C: wheel speeds and torque requests in; delivered wheel torques, friction-brake torques,
 battery and loss outputs out. Regeneration is limited, in this order, by the speed floor, the motor current, the
 chopper, the battery charge acceptance and the SOC ceiling (cause codes 1-5); the rest becomes friction-brake
@@ -331,15 +269,6 @@ current inputs and state. A limit that starts acting is logged as a warning, onc
 infinite, beyond their declared bounds) return fmi2Error at <code>fmi2DoStep</code> (the step is not taken),
 impossible parameters fmi2Error at <code>fmi2ExitInitializationMode</code>, each with a log message naming the
 variable, the value and the rule. FMU states (get/set/serialize) are bit-exact.</p>
-<h2>What the host machine needs</h2>
-<ul>
-<li>{html.escape(MINIMUM_HOST)}.</li>
-<li>Nothing else: no Python, no shared library beyond the C runtime (the Linux binary needs only libc and
-libm; the Windows DLL imports only KERNEL32 and the universal C runtime). Instances are independent and may
-run in different threads.</li>
-</ul>
-{variables_table_html(variables)}
-</body></html>
 """
 
 
@@ -362,30 +291,19 @@ def build_native_powertrain(powertrain_file: str | Path, out_dir: str | Path, zi
     source = data_source(pt, raw, scalars, variables, len(me.states))
     zig = zig or native_toolchain.find_zig(install=install)
     sources = c_sources()
-    guid = _guid(source.encode(), zig.version.encode(), solver.encode(),
-                 *(p.read_bytes() for p in [*sources, *c_headers(), *native_toolchain.wrapper_files()]))
+    guid = native_fmu.source_guid("native-powertrain", source, zig, sources, c_headers(), solver.encode())
     xml = describe_native(scalars, variables, prepared.description, guid, zig.version, me)
-    out = Path(out_dir) / f"{MODEL_IDENTIFIER}.fmu"
-    with tempfile.TemporaryDirectory(prefix="gnt-native-powertrain-") as tmp:
-        tmp = Path(tmp)
-        (tmp / "modelDescription.xml").write_bytes(xml)
-        (tmp / "powertrain_data.c").write_text(source)
-        (tmp / "index.html").write_text(documentation(f"{MODEL_IDENTIFIER} ({pt.mode} mode, {Path(pt.name).name})",
-                                                      variables, f"GUID {guid}"))
-        native_toolchain.build_native_fmu(
-            tmp / "modelDescription.xml", [*sources, tmp / "powertrain_data.c"], out, include_dirs=include_dirs(),
-            defines={"PT_SOLVER": str(SOLVERS[solver])}, targets=targets,
-            files={"documentation/index.html": tmp / "index.html"}, zig=zig)
-    return out
+    index = documentation(f"{MODEL_IDENTIFIER} ({pt.mode} mode, {Path(pt.name).name})", variables, f"GUID {guid}")
+    return native_fmu.package(Path(out_dir) / f"{MODEL_IDENTIFIER}.fmu", xml, "powertrain_data.c", source, index,
+                              sources, include_dirs(), zig, targets, {"PT_SOLVER": str(SOLVERS[solver])},
+                              prefix="gnt-native-powertrain-")
 
 
 def describe_native(scalars, variables, description: str, guid: str, zig_version: str, me) -> bytes:
     """modelDescription.xml of the native FMU (the one writer; the Python backend's plus Model Exchange)."""
-    from gnt_fmu import __version__
+    from .powertrain_slave import PowertrainSlave
 
-    from .model_description import describe
-
-    return describe(scalars, variables, model_identifier=MODEL_IDENTIFIER, guid=guid, description=description,
-                    generation_tool=f"gnt-fmu {__version__} (native C, zig {zig_version})",
-                    generated=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%S+00:00"),
-                    default_experiment=_default_experiment(), needs_execution_tool=False, model_exchange=me)
+    return native_fmu.describe_native(scalars, variables, model_identifier=MODEL_IDENTIFIER, guid=guid,
+                                      description=description, zig_version=zig_version,
+                                      default_experiment=native_fmu.default_experiment(PowertrainSlave),
+                                      model_exchange=me)
