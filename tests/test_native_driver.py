@@ -30,7 +30,6 @@ import ctypes
 import math
 import re
 import shutil
-import subprocess
 import time
 import xml.etree.ElementTree as ET
 import zipfile
@@ -630,37 +629,18 @@ def test_binaries_need_the_c_runtime_only(unzipped):
 def test_win64_under_wine_equals_linux64_which_runs_under_env_i(unzipped, tmp_path):
     """The C host: linux64 from a copied folder under ``env -i`` (no environment at all) and win64 under wine
     give the same outputs (the C library's sin, cos and atan2 may differ in the last bit: 1e-12)."""
-    from fmu_packaging import native_toolchain as nt
-    from test_native_toolchain import find_wine, numbers_agree
+    from native_fmu_checks import run_linux_host, run_windows_host
+    from test_native_toolchain import numbers_agree
 
     guid = read_model_description(str(unzipped / "modelDescription.xml")).guid
     args = [guid, "4000", "0.05"]
     copied = tmp_path / "copied"
     shutil.copytree(unzipped / "binaries" / "linux64", copied)
-    linux_host = nt.compile_native([HOST_C], [nt.FMI2_INCLUDE, nt.FMI2_DIR], "linux64", copied / "host",
-                                   shared=False, exports=None, libs=["dl"])
-    linux = subprocess.run(["env", "-i", str(linux_host), "./Driver.so", *args], capture_output=True, text=True,
-                           timeout=120, cwd=copied)
-    assert linux.returncode == 0, linux.stderr
+    linux = run_linux_host(HOST_C, "./Driver.so", args, copied, env_i=True)
     assert "me-refused 1" in linux.stdout and "replayed 1" in linux.stdout
     assert "bad-input refused 1, errors logged 1" in linux.stdout
     assert len([r for r in linux.stdout.splitlines() if r.startswith("cs ")]) == 200
-    wine = find_wine()
-    if wine is None:
-        pytest.skip("no 64-bit wine (scripts/setup-native.sh installs Debian's wine64)")
-    windows_host = nt.compile_native([HOST_C], [nt.FMI2_INCLUDE, nt.FMI2_DIR], "win64", tmp_path / "host.exe",
-                                     shared=False, exports=None)
-    shutil.copy2(unzipped / "binaries" / "win64" / "Driver.dll", tmp_path / "Driver.dll")
-    env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "WINEPREFIX": str(tmp_path / "wineprefix"),
-           "WINEDEBUG": "-all", "WINEDLLOVERRIDES": "mscoree=;mshtml=;winemenubuilder.exe="}
-    try:
-        windows = subprocess.run([wine, str(windows_host), "Driver.dll", *args], capture_output=True, text=True,
-                                 timeout=300, cwd=tmp_path, env=env)
-    finally:
-        server = Path(wine).with_name("wineserver64")
-        if server.exists():
-            subprocess.run([str(server), "-w"], env=env, timeout=60, capture_output=True)
-    assert windows.returncode == 0, windows.stderr[-3000:]
+    windows = run_windows_host(HOST_C, unzipped / "binaries" / "win64" / "Driver.dll", args, tmp_path)
     numbers_agree(linux.stdout, windows.stdout, tol=1e-12)
     pairs = [(float(a), float(b)) for ra, rb in zip(linux.stdout.splitlines(), windows.stdout.replace("\r", "").splitlines())
              if ra.startswith("cs ") for a, b in zip(ra.split()[1:], rb.split()[1:])]

@@ -721,34 +721,14 @@ def host_arguments(unzipped):
 
 
 def test_win64_dll_under_wine_equals_linux64(unzipped, tmp_path):
-    from fmu_packaging import native_toolchain as nt
-    from test_native_toolchain import find_wine, numbers_agree
+    from native_fmu_checks import run_linux_host, run_windows_host
+    from test_native_toolchain import numbers_agree
 
     host_c = ROOT / "build" / "native" / "gnt_vehicle" / "host.c"
     args = host_arguments(unzipped)
-    linux_host = nt.compile_native([host_c], [nt.FMI2_INCLUDE, nt.FMI2_DIR], "linux64", tmp_path / "host", shared=False,
-                                   exports=None, libs=["dl"])
-    linux = subprocess.run([str(linux_host), str(unzipped / "binaries" / "linux64" / "GNTVehicle.so"), *args],
-                           capture_output=True, text=True, timeout=120)
-    assert linux.returncode == 0, linux.stderr
+    linux = run_linux_host(host_c, str(unzipped / "binaries" / "linux64" / "GNTVehicle.so"), args, tmp_path)
     assert "replayed 1" in linux.stdout and "bad-input refused 1, errors logged 1" in linux.stdout
-    wine = find_wine()
-    if wine is None:
-        pytest.skip("no 64-bit wine (its loader with x86_64-unix/ntdll.so and x86_64-windows/ucrtbase.dll): "
-                    "scripts/setup-native.sh installs Debian's wine64")
-    windows_host = nt.compile_native([host_c], [nt.FMI2_INCLUDE, nt.FMI2_DIR], "win64", tmp_path / "host.exe", shared=False,
-                                     exports=None)
-    shutil.copy2(unzipped / "binaries" / "win64" / "GNTVehicle.dll", tmp_path / "GNTVehicle.dll")
-    env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "WINEPREFIX": str(tmp_path / "wineprefix"),
-           "WINEDEBUG": "-all", "WINEDLLOVERRIDES": "mscoree=;mshtml=;winemenubuilder.exe="}
-    try:
-        windows = subprocess.run([wine, str(windows_host), "GNTVehicle.dll", *args], capture_output=True, text=True,
-                                 timeout=300, cwd=tmp_path, env=env)
-    finally:
-        server = Path(wine).with_name("wineserver64")
-        if server.exists():
-            subprocess.run([str(server), "-w"], env=env, timeout=60, capture_output=True)
-    assert windows.returncode == 0, windows.stderr[-3000:]
+    windows = run_windows_host(host_c, unzipped / "binaries" / "win64" / "GNTVehicle.dll", args, tmp_path)
     numbers_agree(linux.stdout, windows.stdout, tol=1e-9)
     worst = max(abs(float(a) - float(b)) / max(1.0, abs(float(a)))
                 for ra, rb in zip(linux.stdout.splitlines(), windows.stdout.replace("\r", "").splitlines())
@@ -766,15 +746,10 @@ def fmi_sim():
 
 
 def run_fmi_sim(fmi_sim, folder, mode, step, t_end, torques=(0.3, 0.32)):
-    (folder / "in.csv").write_text(f"time,tau_r0,tau_l0\n0,{torques[0]},{torques[1]}\n{t_end},{torques[0]},"
-                                   f"{torques[1]}\n")
-    # fmi-sim 0.7 takes Model Exchange's Euler step from --output-interval (its --step is not used there)
-    command = ["env", "-i", fmi_sim, "--model", "GNTVehicle.fmu", "-i", "in.csv", "-o", f"{mode}.csv", mode,
-               "--step" if mode == "co-simulation" else "--output-interval", str(step), "-s", "0", "-f", str(t_end),
-               "-n", "0"]
-    proc = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=folder)
-    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
-    rows = (folder / f"{mode}.csv").read_text().splitlines()
+    from native_fmu_checks import run_fmi_sim as fmi_sim_env_i
+
+    rows = fmi_sim_env_i(fmi_sim, folder, "GNTVehicle.fmu", f"time,tau_r0,tau_l0\n0,{torques[0]},{torques[1]}\n"
+                         f"{t_end},{torques[0]},{torques[1]}\n", mode, step, t_end)
     header = rows[0].split(",")
     return header, np.array([[float(v) for v in row.split(",")] for row in rows[1:]])
 

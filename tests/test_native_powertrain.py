@@ -25,7 +25,6 @@ import shutil
 import subprocess
 import time
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -390,35 +389,16 @@ def test_sources_compile_without_warnings(tmp_path):
 
 
 def test_win64_dll_under_wine_equals_linux64(unzipped, tmp_path):
-    from fmu_packaging import native_toolchain as nt
-    from test_native_toolchain import find_wine, numbers_agree
+    from native_fmu_checks import run_linux_host, run_windows_host
+    from test_native_toolchain import numbers_agree
 
     md = read_model_description(str(unzipped / "modelDescription.xml"))
     outputs = [v for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
     args = [md.guid, str(outputs[0].valueReference), str(len(outputs)), str(len(md.derivatives))]
     host_c = npt.FMU_DIR / "host.c"
-    linux_host = nt.compile_native([host_c], [nt.FMI2_INCLUDE, nt.FMI2_DIR], "linux64", tmp_path / "host",
-                                   shared=False, exports=None, libs=["dl"])
-    linux = subprocess.run([str(linux_host), str(unzipped / "binaries" / "linux64" / "Powertrain.so"), *args],
-                           capture_output=True, text=True, timeout=120)
-    assert linux.returncode == 0, linux.stderr[-3000:]
+    linux = run_linux_host(host_c, str(unzipped / "binaries" / "linux64" / "Powertrain.so"), args, tmp_path)
     assert "replayed 1" in linux.stdout and "bad-input refused 1, errors logged 1" in linux.stdout
-    wine = find_wine()
-    if wine is None:
-        pytest.skip("no 64-bit wine: scripts/setup-native.sh installs Debian's wine64")
-    windows_host = nt.compile_native([host_c], [nt.FMI2_INCLUDE, nt.FMI2_DIR], "win64", tmp_path / "host.exe",
-                                     shared=False, exports=None)
-    shutil.copy2(unzipped / "binaries" / "win64" / "Powertrain.dll", tmp_path / "Powertrain.dll")
-    env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "WINEPREFIX": str(tmp_path / "wineprefix"),
-           "WINEDEBUG": "-all", "WINEDLLOVERRIDES": "mscoree=;mshtml=;winemenubuilder.exe="}
-    try:
-        windows = subprocess.run([wine, str(windows_host), "Powertrain.dll", *args], capture_output=True, text=True,
-                                 timeout=300, cwd=tmp_path, env=env)
-    finally:
-        server = Path(wine).with_name("wineserver64")
-        if server.exists():
-            subprocess.run([str(server), "-w"], env=env, timeout=60, capture_output=True)
-    assert windows.returncode == 0, windows.stderr[-3000:]
+    windows = run_windows_host(host_c, unzipped / "binaries" / "win64" / "Powertrain.dll", args, tmp_path)
     # measured 4e-8: the C runtimes' tanh and exp differ in the last bit, and the step-size control of the
     # adaptive solver turns that into different steps, so the integrated outputs differ by about the
     # integration tolerance (the host runs at 1e-8); the plan itself is bit-equal in both at the same state
@@ -435,14 +415,11 @@ def test_fmi_sim_runs_the_fmu_under_env_i(native_pt_fmu, tmp_path):
     exe = fmi_sim_executable()
     if exe is None:
         pytest.skip("no fmi-sim host (scripts/setup-hosts.sh installs it)")
+    from native_fmu_checks import run_fmi_sim
+
     shutil.copy2(native_pt_fmu, tmp_path / "Powertrain.fmu")
-    (tmp_path / "in.csv").write_text("time,omega_r0,omega_l0,tau_cmd_r,tau_cmd_l\n0,3.0,3.0,20.0,18.0\n"
-                                     "1,3.0,3.0,20.0,18.0\n")
-    proc = subprocess.run(["env", "-i", exe, "--model", "Powertrain.fmu", "-i", "in.csv", "-o", "out.csv",
-                           "co-simulation", "--step", "0.01", "-s", "0", "-f", "1", "-n", "0"],
-                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
-    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
-    rows = (tmp_path / "out.csv").read_text().splitlines()
+    rows = run_fmi_sim(exe, tmp_path, "Powertrain.fmu", "time,omega_r0,omega_l0,tau_cmd_r,tau_cmd_l\n"
+                       "0,3.0,3.0,20.0,18.0\n1,3.0,3.0,20.0,18.0\n", "co-simulation", 0.01, 1)
     header, last = rows[0].split(","), rows[-1].split(",")
     got = {n: float(v) for n, v in zip(header, last) if v not in ("true", "false")}      # the time too
     fmu = LoggedFMU(tmp_path / "Powertrain.fmu")
