@@ -476,8 +476,12 @@ def test_model_exchange_states_and_derivatives(native_pt_fmu):
     me = FMU2Model(guid=md.guid, unzipDirectory=folder, modelIdentifier="Powertrain", instanceName="me")
     vr = {v.name: v.valueReference for v in md.modelVariables}
     u = {"omega_r0": 3.0, "omega_l0": 3.0, "tau_cmd_r": -110.0, "tau_cmd_l": 0.0}
-    try:
-        me.instantiate()
+    from cosim.components import recording_callbacks
+
+    log = []
+    callbacks = recording_callbacks(log)   # ours, kept alive: FMPy's default logger calls a callback that an
+    try:                                   # earlier simulate_fmu of this process may have freed (a segfault)
+        me.instantiate(callbacks=callbacks)
         me.setupExperiment(startTime=0.0)
         me.setReal([vr[n] for n in u], list(u.values()))
         me.enterInitializationMode()
