@@ -57,78 +57,64 @@ int main(int argc, char **argv) {
     h = atof(argv[4]);
     if (!(lib = open_library(argv[1]))) { fprintf(stderr, "cannot load %s\n", argv[1]); return 2; }
     {
-        LOAD(fmi2InstantiateTYPE, instantiate, "fmi2Instantiate");
-        LOAD(fmi2FreeInstanceTYPE, free_instance, "fmi2FreeInstance");
-        LOAD(fmi2SetupExperimentTYPE, setup, "fmi2SetupExperiment");
-        LOAD(fmi2EnterInitializationModeTYPE, enter_init, "fmi2EnterInitializationMode");
-        LOAD(fmi2ExitInitializationModeTYPE, exit_init, "fmi2ExitInitializationMode");
-        LOAD(fmi2SetRealTYPE, set_real, "fmi2SetReal");
-        LOAD(fmi2GetRealTYPE, get_real, "fmi2GetReal");
-        LOAD(fmi2GetBooleanTYPE, get_boolean, "fmi2GetBoolean");
-        LOAD(fmi2DoStepTYPE, do_step, "fmi2DoStep");
-        LOAD(fmi2TerminateTYPE, terminate, "fmi2Terminate");
-        LOAD(fmi2GetFMUstateTYPE, get_state, "fmi2GetFMUstate");
-        LOAD(fmi2SetFMUstateTYPE, set_state, "fmi2SetFMUstate");
-        LOAD(fmi2FreeFMUstateTYPE, free_state, "fmi2FreeFMUstate");
-        LOAD(fmi2SerializedFMUstateSizeTYPE, state_size, "fmi2SerializedFMUstateSize");
-        LOAD(fmi2SerializeFMUstateTYPE, serialize, "fmi2SerializeFMUstate");
-        LOAD(fmi2DeSerializeFMUstateTYPE, deserialize, "fmi2DeSerializeFMUstate");
+        FmwHostApi api;
+        if (fmw_host_load(lib, &api) != 0) return 2;
 
-        printf("me-refused %d\n", instantiate("me", fmi2ModelExchange, argv[2], NULL, &callbacks, fmi2False,
+        printf("me-refused %d\n", api.instantiate("me", fmi2ModelExchange, argv[2], NULL, &callbacks, fmi2False,
                                               fmi2False) == NULL);
         errors_logged = 0;
-        if (!(c = instantiate("cs", fmi2CoSimulation, argv[2], NULL, &callbacks, fmi2False, fmi2False))) return 3;
-        CHECK(setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
-        CHECK(enter_init(c));
-        CHECK(exit_init(c));
-        CHECK(get_real(c, par_vr, 3, p));
+        if (!(c = api.instantiate("cs", fmi2CoSimulation, argv[2], NULL, &callbacks, fmi2False, fmi2False))) return 3;
+        CHECK(api.setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        CHECK(api.enter_init(c));
+        CHECK(api.exit_init(c));
+        CHECK(api.get_real(c, par_vr, 3, p));
         for (step = 0; step < steps; step++) {
             const double t = step * h;
             u[0] = s.v; u[1] = s.w; u[2] = s.x; u[3] = s.y; u[4] = s.psi;
-            CHECK(set_real(c, in_vr, 5, u));
-            CHECK(do_step(c, t, h, fmi2True));
-            CHECK(get_real(c, out_vr, 4, y));
+            CHECK(api.set_real(c, in_vr, 5, u));
+            CHECK(api.do_step(c, t, h, fmi2True));
+            CHECK(api.get_real(c, out_vr, 4, y));
             toy_step(&s, y, p, h);
             if (step + 1 == 100) {
                 saved_toy = s;
-                CHECK(get_state(c, &state));
-                CHECK(state_size(c, state, &size));
+                CHECK(api.get_state(c, &state));
+                CHECK(api.state_size(c, state, &size));
                 blob = (fmi2Byte *)malloc(size);
-                CHECK(serialize(c, state, blob, size));
-                CHECK(free_state(c, &state));
-                CHECK(deserialize(c, blob, size, &copy));
+                CHECK(api.serialize(c, state, blob, size));
+                CHECK(api.free_state(c, &state));
+                CHECK(api.deserialize(c, blob, size, &copy));
                 free(blob);
             }
             if (step + 1 == 200) {
                 toy live = s;
                 int j;
-                CHECK(set_state(c, copy));
-                CHECK(free_state(c, &copy));
+                CHECK(api.set_state(c, copy));
+                CHECK(api.free_state(c, &copy));
                 s = saved_toy;
                 for (j = 100; j < 200; j++) {
                     u[0] = s.v; u[1] = s.w; u[2] = s.x; u[3] = s.y; u[4] = s.psi;
-                    CHECK(set_real(c, in_vr, 5, u));
-                    CHECK(do_step(c, j * h, h, fmi2True));
-                    CHECK(get_real(c, out_vr, 4, replay));
+                    CHECK(api.set_real(c, in_vr, 5, u));
+                    CHECK(api.do_step(c, j * h, h, fmi2True));
+                    CHECK(api.get_real(c, out_vr, 4, replay));
                     toy_step(&s, replay, p, h);
                 }
                 printf("replayed %d\n", memcmp(y, replay, sizeof y) == 0 && memcmp(&s, &live, sizeof s) == 0);
             }
             if ((step + 1) % 20 == 0) {
-                CHECK(get_boolean(c, &done_vr, 1, &done));
+                CHECK(api.get_boolean(c, &done_vr, 1, &done));
                 print_values("cs", (step + 1) * h, y, 4, done);
             }
         }
-        CHECK(set_real(c, in_vr, 1, &nan_value));
-        refused = do_step(c, steps * h, h, fmi2True) == fmi2Error;
+        CHECK(api.set_real(c, in_vr, 1, &nan_value));
+        refused = api.do_step(c, steps * h, h, fmi2True) == fmi2Error;
         u[0] = s.v;
-        CHECK(set_real(c, in_vr, 1, u));
-        CHECK(do_step(c, steps * h, h, fmi2True));
-        CHECK(get_real(c, out_vr, 4, y));
+        CHECK(api.set_real(c, in_vr, 1, u));
+        CHECK(api.do_step(c, steps * h, h, fmi2True));
+        CHECK(api.get_real(c, out_vr, 4, y));
         print_values("after-refusal", (steps + 1) * h, y, 4, 0);
         printf("bad-input refused %d, errors logged %d\n", refused, errors_logged);
-        CHECK(terminate(c));
-        free_instance(c);
+        CHECK(api.terminate(c));
+        api.free_instance(c);
     }
     return 0;
 }

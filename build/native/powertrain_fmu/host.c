@@ -53,85 +53,66 @@ int main(int argc, char **argv) {
     for (i = 0; i < n_out; i++) out_vr[i] = (fmi2ValueReference)(atoi(argv[3]) + (int)i);
     if (!(lib = open_library(argv[1]))) { fprintf(stderr, "cannot load %s\n", argv[1]); return 2; }
     {
-        LOAD(fmi2InstantiateTYPE, instantiate, "fmi2Instantiate");
-        LOAD(fmi2FreeInstanceTYPE, free_instance, "fmi2FreeInstance");
-        LOAD(fmi2SetupExperimentTYPE, setup, "fmi2SetupExperiment");
-        LOAD(fmi2EnterInitializationModeTYPE, enter_init, "fmi2EnterInitializationMode");
-        LOAD(fmi2ExitInitializationModeTYPE, exit_init, "fmi2ExitInitializationMode");
-        LOAD(fmi2SetRealTYPE, set_real, "fmi2SetReal");
-        LOAD(fmi2GetRealTYPE, get_real, "fmi2GetReal");
-        LOAD(fmi2DoStepTYPE, do_step, "fmi2DoStep");
-        LOAD(fmi2TerminateTYPE, terminate, "fmi2Terminate");
-        LOAD(fmi2GetFMUstateTYPE, get_state, "fmi2GetFMUstate");
-        LOAD(fmi2SetFMUstateTYPE, set_state, "fmi2SetFMUstate");
-        LOAD(fmi2FreeFMUstateTYPE, free_state, "fmi2FreeFMUstate");
-        LOAD(fmi2SerializedFMUstateSizeTYPE, state_size, "fmi2SerializedFMUstateSize");
-        LOAD(fmi2SerializeFMUstateTYPE, serialize, "fmi2SerializeFMUstate");
-        LOAD(fmi2DeSerializeFMUstateTYPE, deserialize, "fmi2DeSerializeFMUstate");
-        LOAD(fmi2NewDiscreteStatesTYPE, new_discrete, "fmi2NewDiscreteStates");
-        LOAD(fmi2EnterContinuousTimeModeTYPE, enter_cont, "fmi2EnterContinuousTimeMode");
-        LOAD(fmi2SetTimeTYPE, set_time, "fmi2SetTime");
-        LOAD(fmi2SetContinuousStatesTYPE, set_states, "fmi2SetContinuousStates");
-        LOAD(fmi2GetContinuousStatesTYPE, get_states, "fmi2GetContinuousStates");
-        LOAD(fmi2GetDerivativesTYPE, derivatives, "fmi2GetDerivatives");
+        FmwHostApi api;
+        if (fmw_host_load(lib, &api) != 0) return 2;
 
         /* Co-Simulation (a limit starting to act is fmi2Warning: accepted) */
-        if (!(c = instantiate("cs", fmi2CoSimulation, argv[2], NULL, &callbacks, fmi2False, fmi2False))) return 3;
-        CHECK(setup(c, fmi2True, 1e-8, 0.0, fmi2False, 0.0));
-        CHECK(enter_init(c));
-        CHECK(exit_init(c));
+        if (!(c = api.instantiate("cs", fmi2CoSimulation, argv[2], NULL, &callbacks, fmi2False, fmi2False))) return 3;
+        CHECK(api.setup(c, fmi2True, 1e-8, 0.0, fmi2False, 0.0));
+        CHECK(api.enter_init(c));
+        CHECK(api.exit_init(c));
         for (step = 0; step < 300; step++) {
             double t = step * h;
             profile(t, u);
-            CHECK(set_real(c, in_vr, 4, u));
-            s = do_step(c, t, h, fmi2True);
+            CHECK(api.set_real(c, in_vr, 4, u));
+            s = api.do_step(c, t, h, fmi2True);
             if (s > fmi2Warning) { fprintf(stderr, "doStep at %g -> %d\n", t, (int)s); return 3; }
             if (step + 1 == 100) {
-                CHECK(get_state(c, &state));
-                CHECK(state_size(c, state, &size));
+                CHECK(api.get_state(c, &state));
+                CHECK(api.state_size(c, state, &size));
                 blob = (fmi2Byte *)malloc(size);
-                CHECK(serialize(c, state, blob, size));
-                CHECK(free_state(c, &state));
-                CHECK(deserialize(c, blob, size, &copy));
+                CHECK(api.serialize(c, state, blob, size));
+                CHECK(api.free_state(c, &state));
+                CHECK(api.deserialize(c, blob, size, &copy));
                 free(blob);
             }
             if (step + 1 == 200) {
-                CHECK(get_real(c, out_vr, n_out, y));
-                CHECK(set_state(c, copy));
-                CHECK(free_state(c, &copy));
+                CHECK(api.get_real(c, out_vr, n_out, y));
+                CHECK(api.set_state(c, copy));
+                CHECK(api.free_state(c, &copy));
                 for (j = 100; j < 200; j++) {
                     profile(j * h, u);
-                    CHECK(set_real(c, in_vr, 4, u));
-                    if (do_step(c, j * h, h, fmi2True) > fmi2Warning) return 3;
+                    CHECK(api.set_real(c, in_vr, 4, u));
+                    if (api.do_step(c, j * h, h, fmi2True) > fmi2Warning) return 3;
                 }
-                CHECK(get_real(c, out_vr, n_out, replay));
+                CHECK(api.get_real(c, out_vr, n_out, replay));
                 printf("replayed %d\n", memcmp(y, replay, n_out * sizeof(double)) == 0);
             }
             if ((step + 1) % 50 == 0) {
-                CHECK(get_real(c, out_vr, n_out, y));
+                CHECK(api.get_real(c, out_vr, n_out, y));
                 print_values("cs", (step + 1) * h, y, n_out);
             }
         }
-        CHECK(set_real(c, in_vr, 1, &nan_value));
-        refused = do_step(c, 3.0, h, fmi2True) == fmi2Error;
+        CHECK(api.set_real(c, in_vr, 1, &nan_value));
+        refused = api.do_step(c, 3.0, h, fmi2True) == fmi2Error;
         profile(3.0, u);
-        CHECK(set_real(c, in_vr, 4, u));
-        if (do_step(c, 3.0, h, fmi2True) > fmi2Warning) return 3;
+        CHECK(api.set_real(c, in_vr, 4, u));
+        if (api.do_step(c, 3.0, h, fmi2True) > fmi2Warning) return 3;
         printf("bad-input refused %d, errors logged %d\n", refused, errors_logged);
-        CHECK(terminate(c));
-        free_instance(c);
+        CHECK(api.terminate(c));
+        api.free_instance(c);
 
         /* Model Exchange: classical Runge-Kutta by the host, 1 ms steps, constant inputs */
-        if (!(c = instantiate("me", fmi2ModelExchange, argv[2], NULL, &callbacks, fmi2False, fmi2False))) return 3;
-        CHECK(setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        if (!(c = api.instantiate("me", fmi2ModelExchange, argv[2], NULL, &callbacks, fmi2False, fmi2False))) return 3;
+        CHECK(api.setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
         profile(0.5, u);
-        CHECK(set_real(c, in_vr, 4, u));
-        CHECK(enter_init(c));
-        CHECK(exit_init(c));
-        CHECK(new_discrete(c, &info));
-        CHECK(enter_cont(c));
-        CHECK(get_states(c, x, nx));
-        if (derivatives(c, dx, nx) > fmi2Warning) return 3;
+        CHECK(api.set_real(c, in_vr, 4, u));
+        CHECK(api.enter_init(c));
+        CHECK(api.exit_init(c));
+        CHECK(api.new_discrete(c, &info));
+        CHECK(api.enter_cont(c));
+        CHECK(api.get_states(c, x, nx));
+        if (api.derivatives(c, dx, nx) > fmi2Warning) return 3;
         print_values("me-der0", 0.0, dx, nx);
         h = 1e-3;
         for (step = 0; step < 1000; step++) {
@@ -139,18 +120,18 @@ int main(int argc, char **argv) {
             for (j = 0; j < 4; j++) {
                 double a = j == 0 ? 0.0 : j == 3 ? 1.0 : 0.5;
                 for (i = 0; i < nx; i++) xs[i] = x[i] + (j ? a * h * k[j - 1][i] : 0.0);
-                CHECK(set_time(c, t0 + a * h));
-                CHECK(set_states(c, xs, nx));
-                if (derivatives(c, k[j], nx) > fmi2Warning) return 3;
+                CHECK(api.set_time(c, t0 + a * h));
+                CHECK(api.set_states(c, xs, nx));
+                if (api.derivatives(c, k[j], nx) > fmi2Warning) return 3;
             }
             for (i = 0; i < nx; i++) x[i] += h / 6.0 * (k[0][i] + 2 * k[1][i] + 2 * k[2][i] + k[3][i]);
         }
-        CHECK(set_time(c, 1.0));
-        CHECK(set_states(c, x, nx));
-        CHECK(get_real(c, out_vr, n_out, y));
+        CHECK(api.set_time(c, 1.0));
+        CHECK(api.set_states(c, x, nx));
+        CHECK(api.get_real(c, out_vr, n_out, y));
         print_values("me", 1.0, y, n_out);
-        CHECK(terminate(c));
-        free_instance(c);
+        CHECK(api.terminate(c));
+        api.free_instance(c);
     }
     return 0;
 }
