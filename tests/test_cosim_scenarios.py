@@ -101,12 +101,14 @@ def test_default_scenario_end_to_end(tmp_path):
     result = run_scenario(load_scenario(), tmp_path / "out", progress=False, plots=True)
     assert result.result.completed, result.result.message
     s = result.summary
-    # regression values, measured on commit 7498880 (README: 185.5 m, 14.7 kJ, 283 J, 22.0 Wh/km)
-    regression = {"distance_m": 185.47799447232848, "E_batt_J": 14717.677110281762,
-                  "E_regen_batt_J": 282.38733994152955, "Wh_per_km": 22.041664044167028,
-                  "final_SOC": 0.7926382548539643, "loss_brake_J": 0.26729485327559377,
-                  "E_stored_J": 3.431820080993356, "loss_motor_J": 2970.122521272575,
-                  "loss_rolling_J": 5135.593407758644, "loss_drag_J": 65.06991561916435}
+    # regression values, measured on commit a7a1061 with the native FMUs (README: 185.5 m, 14.7 kJ, 282 J, 22.0 Wh/km);
+    # the pythonfmu system of 7498880 gave the same to 3.1e-6 (E_batt 14717.677 J: LSODA against DOP853 in the
+    # powertrain, each within rtol 1e-8)
+    regression = {"distance_m": 185.47799447244307, "E_batt_J": 14717.723195692544,
+                  "E_regen_batt_J": 282.387346278214, "Wh_per_km": 22.041733063138828,
+                  "final_SOC": 0.7926382317955883, "loss_brake_J": 0.2672948534954059,
+                  "E_stored_J": 3.4318367112210577, "loss_motor_J": 2970.1647874113273,
+                  "loss_rolling_J": 5135.593407759082, "loss_drag_J": 65.06991561927148}
     for key, value in regression.items():
         assert s[key] == pytest.approx(value, rel=1e-6), key
     r = read_csv(result.results_csv)
@@ -120,7 +122,7 @@ def test_default_scenario_end_to_end(tmp_path):
     # the speed-floor limit acted; the others did not (regression values)
     limits = s["E_lost_regen_limits_J"]
     # regression value (0.26688704 on 7498880, before the standstill hold's brake work was counted)
-    assert limits["speed_floor"] == pytest.approx(0.26993268814534643, rel=1e-6)
+    assert limits["speed_floor"] == pytest.approx(0.2699326883900822, rel=1e-6)
     assert {k: v for k, v in limits.items() if k != "speed_floor"} == dict.fromkeys(
         ("motor_current", "chopper_current", "charge_limit", "soc_ceiling"), 0.0)
     # what the speed floor keeps from regenerating is friction-brake heat: measured 1.0114 of the
