@@ -43,15 +43,18 @@ class RunResult:
 BACKEND = {"gnt": "native", "powertrain": "native", "driver": "native"}
 
 
-def build_fmu(name: str, scenario, target: Path, backend: str | None = None) -> Path:
+def build_fmu(name: str, scenario, target: Path, backend: str | None = None, targets: tuple | None = None) -> Path:
     """Build the scenario's FMU ``name`` (one of :data:`ORDER`) into ``target`` with ``backend`` ("native" or
-    "python"; None: :data:`BACKEND`)."""
+    "python"; None: :data:`BACKEND`); ``targets``: a native FMU's platforms (None: linux64 and win64)."""
     from fmu_packaging.recipes import build_driver, build_gnt_vehicle, build_powertrain
 
     builders = {"gnt": (build_gnt_vehicle, scenario.vehicle), "powertrain": (build_powertrain, scenario.powertrain),
                 "driver": (build_driver, scenario.driver)}
     builder, source = builders[name]
-    return builder(source, target, backend=backend or BACKEND[name])
+    backend = backend or BACKEND[name]
+    if backend == "native" and targets:
+        return builder(source, target, backend=backend, targets=tuple(targets))
+    return builder(source, target, backend=backend)
 
 
 def build_fmus(scenario, fmu_dir: Path, backends: dict | None = None) -> dict[str, Path]:

@@ -46,6 +46,11 @@ ZIG_VERSION = "0.17.0"                              # the PyPI ziglang that inst
 # FMI platform folder -> (zig target triple, file suffix)
 TARGETS = {"linux64": ("x86_64-linux-gnu.2.17", ".so"), "win64": ("x86_64-windows-gnu", ".dll")}
 
+
+def host_target() -> str:
+    """The target of this machine's own binaries: a study's FMUs run only here, so they are built for it alone."""
+    return "win64" if sys.platform == "win32" else "linux64"
+
 FMI2_FUNCTIONS = (
     # common
     "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",

@@ -189,21 +189,24 @@ def _backend(model_identifier: str, backend: str) -> str:
     return backend
 
 
+NATIVE_TARGETS = ("linux64", "win64")     # what a native FMU holds unless a caller asks for fewer (a study's own)
+
+
 def build_gnt_vehicle(vehicle_file: str | Path, out_dir: str | Path, cc: str | None = None,
-                      backend: str = "native") -> Path:
+                      backend: str = "native", targets: tuple = NATIVE_TARGETS) -> Path:
     """Build ``out_dir/GNTVehicle.fmu`` from a vehicle file or preset name: ``backend`` "native" (C binaries
     for linux64 and win64, :mod:`fmu_packaging.native_build`; ``cc`` is not used, zig compiles) or "python"
     (pythonfmu with the shim, compiled by ``cc``). ConfigError when the file is invalid, :class:`BuildError`
-    when a build step fails (a missing compiler too)."""
+    when a build step fails (a missing compiler too). ``targets``: the native binaries to build."""
     if _backend("GNTVehicle", backend) == "native":
         from .native_build import build_native_gnt_vehicle
 
-        return build_native_gnt_vehicle(vehicle_file, out_dir)
+        return build_native_gnt_vehicle(vehicle_file, out_dir, targets=targets)
     return build(GNT_VEHICLE, vehicle_file, out_dir, cc)
 
 
 def build_powertrain(powertrain_file: str | Path, out_dir: str | Path, cc: str | None = None,
-                     backend: str = "native") -> Path:
+                     backend: str = "native", targets: tuple = NATIVE_TARGETS) -> Path:
     """Build ``out_dir/Powertrain.fmu`` from a powertrain file or preset name: ``backend`` "native" (C binaries
     for linux64 and win64, :mod:`fmu_packaging.native_powertrain`; ``cc`` is not used, zig compiles) or "python"
     (pythonfmu with the shim, compiled by ``cc``). ConfigError when the file is invalid, :class:`BuildError`
@@ -211,12 +214,12 @@ def build_powertrain(powertrain_file: str | Path, out_dir: str | Path, cc: str |
     if _backend("Powertrain", backend) == "native":
         from .native_powertrain import build_native_powertrain
 
-        return build_native_powertrain(powertrain_file, out_dir)
+        return build_native_powertrain(powertrain_file, out_dir, targets=targets)
     return build(POWERTRAIN, powertrain_file, out_dir, cc)
 
 
 def build_driver(driver_file: str | Path, out_dir: str | Path, cc: str | None = None,
-                 backend: str = "native") -> Path:
+                 backend: str = "native", targets: tuple = NATIVE_TARGETS) -> Path:
     """Build ``out_dir/Driver.fmu`` from a driver file (cycle, route, controller): ``backend`` "native" (C
     binaries for linux64 and win64, Co-Simulation, :mod:`fmu_packaging.native_driver`; ``cc`` is not used, zig
     compiles) or "python" (pythonfmu with the shim, compiled by ``cc``). ConfigError when the file is invalid,
@@ -224,5 +227,5 @@ def build_driver(driver_file: str | Path, out_dir: str | Path, cc: str | None = 
     if _backend("Driver", backend) == "native":
         from .native_driver import build_native_driver
 
-        return build_native_driver(driver_file, out_dir)
+        return build_native_driver(driver_file, out_dir, targets=targets)
     return build(DRIVER, driver_file, out_dir, cc)

@@ -125,6 +125,7 @@ def prepare(study: Study, out_dir: Path, log=print, skip=frozenset(),
     """
     from cosim import master
     from cosim.scenario import load_scenario
+    from fmu_packaging.native_toolchain import host_target
     from fmu_packaging.recipe import BuildError
 
     from .variants import write_variant
@@ -150,7 +151,7 @@ def prepare(study: Study, out_dir: Path, log=print, skip=frozenset(),
                 if key not in built:
                     log(f"building {FMU_NAME[kind]} FMU for structure {digest}")
                     built[key] = str(master.build_fmu(FMU_NAME[kind], scenario, out_dir / "fmus" / kind / digest,
-                                                      backend))
+                                                      backend, targets=(host_target(),)))
                 fmus[FMU_NAME[kind]] = built[key]
         except (BuildError, ConfigError, RuntimeError) as exc:
             invalid.append({"id": pid, "changes": changes, "status": "failed", "error": f"FMU build: {exc}"})
