@@ -129,10 +129,14 @@ class Component:
         return row[offset:offset + len(vrs)], (fmi2ValueReference * len(vrs))(*vrs), buffer, np.frombuffer(
             buffer, dtype=np.int32)
 
+    def _failure(self, status: int, t: float, what: str) -> FMUFailure:
+        """The failure of call ``what`` at ``t`` that returned ``status``, naming the FMU and its log's end."""
+        return FMUFailure(f"{self.name} FMU failed at t = {t:.6g} s: {what} returned "
+                          f"{STATUS[status] if 0 <= status < len(STATUS) else status}. FMU log: {_log_tail(self.log)}")
+
     def _check(self, status: int, t: float, what: str) -> None:
         if status > 1:
-            raise FMUFailure(f"{self.name} FMU failed at t = {t:.6g} s: {what} returned "
-                             f"{STATUS[status] if 0 <= status < len(STATUS) else status}. FMU log: {_log_tail(self.log)}")
+            raise self._failure(status, t, what)
 
     def set_inputs(self, t: float) -> None:
         """fmi2SetReal of every input from the array :meth:`prepare` returned."""
@@ -171,8 +175,7 @@ class Component:
         try:
             return function(*args, **kwargs)
         except FMICallException as exc:
-            raise FMUFailure(f"{self.name} FMU failed at t = {t:.6g} s: {what} returned "
-                             f"{STATUS[getattr(exc, 'status', 3)]}. FMU log: {_log_tail(self.log)}") from None
+            raise self._failure(getattr(exc, "status", 3), t, what) from None
         finally:
             self.busy_s += _time.perf_counter() - start
 
