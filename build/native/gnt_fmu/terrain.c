@@ -1,13 +1,16 @@
 /* Terrain: C mirror of gnt_fmu/terrain.py (see terrain.h for the spline and the areas). */
 #include <math.h>
+#include <stddef.h>
 
 #include "terrain.h"
 
 #define KX 3          /* bicubic (kx = ky = 3) */
 
 /* The k + 1 non-zero B-splines of degree k at t[l-1] <= x < t[l] (1-based l as FITPACK's fpbspl), by the
- * de Boor-Cox recurrence; a zero weight where knots coincide. t is 0-based here. */
-static void fpbspl(const double *t, int k, double x, int l, double *h)
+ * de Boor-Cox recurrence; a zero weight where knots coincide. t is 0-based here. With h2 not NULL, the
+ * recurrence's degree-2 stage is kept there (k = 3): these are the values fpbspl gives for degree 2 on the
+ * knots t + 1 at l - 1 (the derivative spline's), as that call meets the same knots in the same order. */
+static void fpbspl(const double *t, int k, double x, int l, double *h, double *h2)
 {
     double hh[KX + 1];
     int i, j;
@@ -28,43 +31,48 @@ static void fpbspl(const double *t, int k, double x, int l, double *h)
             h[i - 1] = h[i - 1] + f * (tli - x);
             h[i] = f * (x - tlj);
         }
+        if (j == 2 && h2)
+            for (i = 0; i <= 2; i++)
+                h2[i] = h[i];
     }
 }
 
 /* Knot interval of arg in t (n knots, degree k), FITPACK fpbisp's search after clamping arg onto
- * [t(k+1), t(n-k)]: returns the 0-based first coefficient index and fills the k + 1 basis values. */
-static int knot_span(const double *t, int n, int k, double arg, double *h)
+ * [t(k+1), t(n-k)]: returns the 0-based first coefficient index and fills the k + 1 basis values (and with
+ * h2, k = 3, the degree-2 ones of the derivative spline, whose clamp range and first index are the same). */
+static int knot_span(const double *t, int n, int k, double arg, double *h, double *h2)
 {
     const int k1 = k + 1, nk1 = n - k1;
     const double tb = t[k1 - 1], te = t[nk1];
-    int l = k1, l1 = l + 1;                                  /* 1-based */
+    int l = k1, hi = nk1;                                    /* 1-based */
     if (arg < tb)
         arg = tb;
     if (arg > te)
         arg = te;
-    while (!(arg < t[l1 - 1] || l == nk1)) {
-        l = l1;
-        l1 = l + 1;
+    /* fpbisp walks l up from k1 while t(l+1) <= arg and l < nk1; the same l by bisection (t is sorted) */
+    while (l < hi) {
+        const int mid = (l + hi + 1) / 2;
+        if (t[mid - 1] <= arg)
+            l = mid;
+        else
+            hi = mid - 1;
     }
-    fpbspl(t, k, arg, l, h);
+    fpbspl(t, k, arg, l, h, h2);
     return l - k1;
 }
 
-/* fpbisp for one point: the spline of degrees (kx, ky) with knots tx (nx), ty (ny) and coefficients c. */
-static double fpbisp(const double *tx, int nx, const double *ty, int ny, const double *c, int kx, int ky,
-                     double x, double y)
+/* fpbisp's sum over the (kx + 1) (ky + 1) coefficients from c[lx * row + ly] (row: coefficients per x row) */
+static double tensor_sum(const double *c, int row, int lx, int ly, const double *wx, int kx, const double *wy, int ky)
 {
-    double wx[KX + 1], wy[KX + 1], sp = 0.0;
-    const int nky1 = ny - ky - 1;
-    const int lx = knot_span(tx, nx, kx, x, wx), ly = knot_span(ty, ny, ky, y, wy);
-    int l1 = lx * nky1 + ly, i1, j1;
+    double sp = 0.0;
+    int l1 = lx * row + ly, i1, j1;
     for (i1 = 0; i1 <= kx; i1++) {
         int l2 = l1;
         for (j1 = 0; j1 <= ky; j1++) {
             sp = sp + c[l2] * wx[i1] * wy[j1];
             l2++;
         }
-        l1 += nky1;
+        l1 += row;
     }
     return sp;
 }
@@ -94,8 +102,12 @@ double gnt_height(const gnt_height_field *hf, double x, double y, double extra_x
 {
     const double sx = hf->slope_x + extra_x, sy = hf->slope_y + extra_y;
     double h = sx * x + sy * y;
-    if (hf->has_map)
-        h = h + fpbisp(hf->tx, hf->ntx, hf->ty, hf->nty, hf->c, KX, KX, x, y);
+    if (hf->has_map) {
+        double wx[KX + 1], wy[KX + 1];
+        const int lx = knot_span(hf->tx, hf->ntx, KX, x, wx, NULL);
+        const int ly = knot_span(hf->ty, hf->nty, KX, y, wy, NULL);
+        h = h + tensor_sum(hf->c, hf->nty - KX - 1, lx, ly, wx, KX, wy, KX);                      /* fpbisp */
+    }
     return h;
 }
 
@@ -105,9 +117,13 @@ void gnt_height_gradient(const gnt_height_field *hf, double x, double y, double 
     *hx = hf->slope_x + extra_x;
     *hy = hf->slope_y + extra_y;
     if (hf->has_map) {
-        /* pardeu: the derivative spline has the inner knots and one degree less in that direction */
-        *hx = *hx + fpbisp(hf->tx + 1, hf->ntx - 2, hf->ty, hf->nty, hf->c_dx, KX - 1, KX, x, y);
-        *hy = *hy + fpbisp(hf->tx, hf->ntx, hf->ty + 1, hf->nty - 2, hf->c_dy, KX, KX - 1, x, y);
+        /* pardeu: the derivative spline has the inner knots and one degree less in that direction; its fpbisp
+           on (tx + 1, degree 2) meets the degree-3 search's span less one, so both bases come from one search */
+        double wx[KX + 1], wy[KX + 1], wx2[KX], wy2[KX];
+        const int lx = knot_span(hf->tx, hf->ntx, KX, x, wx, wx2), ly = knot_span(hf->ty, hf->nty, KX, y, wy, wy2);
+        const int row = hf->nty - KX - 1;
+        *hx = *hx + tensor_sum(hf->c_dx, row, lx, ly, wx2, KX - 1, wy, KX);
+        *hy = *hy + tensor_sum(hf->c_dy, row - 1, lx, ly, wx, KX, wy2, KX - 1);
     }
 }
 

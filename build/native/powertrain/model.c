@@ -91,10 +91,11 @@ int pt_drive_init(pt_drive *d, const double *packed, size_t n, char *err, size_t
    against the motion). Asked beyond the range on the back-EMF's side (overspeed), the bridge is off: the
    freewheeling diodes clamp the terminals to the battery rails. */
 void pt_motor_voltage(double i, double w_m, double i_ref, int braking, double omega, double v_bus, const pt_motor *m,
-                      const pt_chopper *c, double gain, double *coefficient, double *offset)
+                      const pt_chopper *c, double gain, double brush_ref, double brush, double *coefficient,
+                      double *offset)
 {
     const double emf = m->kt_Nm_per_A * w_m;
-    const double v_cmd = m->Ra_ohm * i_ref + pt_brush_drop(i_ref, m) + emf + gain * (i_ref - i);   /* FF + P */
+    const double v_cmd = m->Ra_ohm * i_ref + brush_ref + emf + gain * (i_ref - i);   /* FF + P */
     double lo, hi;
     pt_voltage_window(braking, omega, v_bus, c, &lo, &hi);
     *coefficient = 0.0;
@@ -104,7 +105,7 @@ void pt_motor_voltage(double i, double w_m, double i_ref, int braking, double om
         return;
     }
     if ((v_cmd > hi && emf > hi) || (v_cmd < lo && emf < lo)) {                                    /* bridge off */
-        const double v_off = m->Ra_ohm * i + pt_brush_drop(i, m) + emf - gain * i;
+        const double v_off = m->Ra_ohm * i + brush + emf - gain * i;
         if (v_off > v_bus)
             *coefficient = 1.0;
         else if (v_off < -v_bus)
@@ -116,9 +117,21 @@ void pt_motor_voltage(double i, double w_m, double i_ref, int braking, double om
     *coefficient = (v_cmd > hi ? hi : lo) / v_bus;                                                  /* duty limit */
 }
 
+/* The smooth-sign terms that the plan and the wheel speeds fix. The Python evaluates brush_drop(i_ref) and
+   motor_friction(w_m) where each is used (three times per motor and point); here once per step, the same
+   values: tanh is most of a point's cost. */
+void pt_drive_hold(const pt_drive *d, const double omega[2], const pt_plan *plan, pt_held *held)
+{
+    int s;
+    for (s = 0; s < 2; s++) {
+        held->brush_ref[s] = pt_brush_drop(plan->i_ref[s], &d->pt.motor);
+        held->friction[s] = pt_motor_friction(d->pt.gearbox.ratio * omega[s], &d->pt.motor);
+    }
+}
+
 /* PhysicalDrive.point: the bus voltage sets the duty limit and the load sets the bus voltage (two passes) */
 static void physical_point(const pt_drive *d, const double *x, const double omega[2], const pt_plan *plan,
-                           pt_point *p)
+                           const pt_held *held, pt_point *p)
 {
     const pt_powertrain *pt = &d->pt;
     const pt_pack *pack = &d->pack;
@@ -128,13 +141,14 @@ static void physical_point(const pt_drive *d, const double *x, const double omeg
     const double soc = x[4], v1 = x[2], v2 = x[3];
     const double ocv = pt_pack_ocv(pack, soc), emf = ocv - v1 - v2, gain = m->La_H / c->tau_current_s;
     double v_bus = emf, current = 0.0, forms[2][2], chem;
+    const double brush[2] = {pt_brush_drop(x[0], m), pt_brush_drop(x[1], m)};     /* each used three times */
     int pass, s, feasible = 1;
     for (pass = 0; pass < 2; pass++) {
         double p0 = pt->P_aux_W + 2.0 * c->P_quiescent_W, k = 0.0;
         for (s = 0; s < 2; s++) {
             const double i = x[s];
             pt_motor_voltage(i, g->ratio * omega[s], plan->i_ref[s], plan->braking[s], omega[s], v_bus, m, c, gain,
-                             &forms[s][0], &forms[s][1]);
+                             held->brush_ref[s], brush[s], &forms[s][0], &forms[s][1]);
             p0 += forms[s][1] * i + c->R_on_ohm * i * i;
             k += forms[s][0] * i + fabs(i) * c->t_sw_s * c->f_sw_Hz;
         }
@@ -146,13 +160,13 @@ static void physical_point(const pt_drive *d, const double *x, const double omeg
     p->P_loss_gear = 0.0;
     for (s = 0; s < 2; s++) {
         const double i = x[s], w_m = g->ratio * omega[s], volts = forms[s][0] * v_bus + forms[s][1];
-        const double tau_m = pt_motor_torque(i, w_m, m);
+        const double tau_m = m->kt_Nm_per_A * i - held->friction[s];                  /* motor_torque */
         double conduction, switching;
         p->i[s] = i;
-        p->di[s] = (volts - m->Ra_ohm * i - pt_brush_drop(i, m) - m->kt_Nm_per_A * w_m) / m->La_H;
+        p->di[s] = (volts - m->Ra_ohm * i - brush[s] - m->kt_Nm_per_A * w_m) / m->La_H;
         p->tau_wheel[s] = pt_wheel_torque(tau_m, w_m, g);
         p->P_wheel += p->tau_wheel[s] * omega[s];
-        p->P_loss_motor += pt_motor_loss(i, w_m, m);
+        p->P_loss_motor += m->Ra_ohm * i * i + brush[s] * i + held->friction[s] * w_m;   /* motor_loss */
         p->P_loss_gear += tau_m * w_m - p->tau_wheel[s] * omega[s];
         pt_chopper_losses(i, v_bus, c, &conduction, &switching);
         p->P_loss_chopper += 0.0 + conduction + switching;          /* sum() of the pair, from 0 */
@@ -218,12 +232,20 @@ static void quasistatic_point(const pt_drive *d, const double *x, const double o
 
 /* ------------------------------------------------------------------ the drive by its mode */
 
-void pt_drive_point(const pt_drive *d, const double *x, const double omega[2], const pt_plan *plan, pt_point *p)
+void pt_drive_point_held(const pt_drive *d, const double *x, const double omega[2], const pt_plan *plan,
+                         const pt_held *held, pt_point *p)
 {
     if (d->pt.mode == PT_PHYSICAL)
-        physical_point(d, x, omega, plan, p);
+        physical_point(d, x, omega, plan, held, p);
     else
         quasistatic_point(d, x, omega, plan, p);
+}
+
+void pt_drive_point(const pt_drive *d, const double *x, const double omega[2], const pt_plan *plan, pt_point *p)
+{
+    pt_held held;
+    pt_drive_hold(d, omega, plan, &held);
+    pt_drive_point_held(d, x, omega, plan, &held, p);
 }
 
 void pt_drive_plan(const pt_drive *d, const double omega[2], const double tau_cmd[2], double soc, double v1,
@@ -237,8 +259,16 @@ void pt_drive_plan(const pt_drive *d, const double omega[2], const double tau_cm
 
 void pt_drive_rhs(const pt_drive *d, const double *x, const double omega[2], const pt_plan *plan, double *dx)
 {
+    pt_held held;
+    pt_drive_hold(d, omega, plan, &held);
+    pt_drive_rhs_held(d, x, omega, plan, &held, dx);
+}
+
+void pt_drive_rhs_held(const pt_drive *d, const double *x, const double omega[2], const pt_plan *plan,
+                       const pt_held *held, double *dx)
+{
     pt_point p;
-    pt_drive_point(d, x, omega, plan, &p);
+    pt_drive_point_held(d, x, omega, plan, held, &p);
     dx[0] = p.di[0];
     dx[1] = p.di[1];
     dx[2] = p.rates[0];

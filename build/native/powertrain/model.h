@@ -59,9 +59,23 @@ int pt_drive_init(pt_drive *d, const double *packed, size_t n, char *err, size_t
 /* The length of a packed array with these table sizes */
 size_t pt_packed_size(int n_ocv, int n_speed, int n_torque);
 
-/* motor_voltage: the H-bridge's terminal voltage as coefficient of V_bus and offset [1, V] */
+typedef struct {            /* what a plan and wheel speeds held over a step fix (physical mode), per motor */
+    double brush_ref[2];    /* brush_drop(i_ref) [V] */
+    double friction[2];     /* motor_friction(w_m) [N m] */
+} pt_held;
+
+/* motor_voltage: the H-bridge's terminal voltage as coefficient of V_bus and offset [1, V]; brush_ref and brush
+   are brush_drop(i_ref) and brush_drop(i) */
 void pt_motor_voltage(double i, double w_m, double i_ref, int braking, double omega, double v_bus, const pt_motor *m,
-                      const pt_chopper *c, double gain, double *coefficient, double *offset);
+                      const pt_chopper *c, double gain, double brush_ref, double brush, double *coefficient,
+                      double *offset);
+/* the terms of `held` for these wheel speeds and plan (a stepper computes them once per step) */
+void pt_drive_hold(const pt_drive *d, const double omega[2], const pt_plan *plan, pt_held *held);
+/* pt_drive_point and pt_drive_rhs with the held terms of pt_drive_hold(d, omega, plan) */
+void pt_drive_point_held(const pt_drive *d, const double *x, const double omega[2], const pt_plan *plan,
+                         const pt_held *held, pt_point *p);
+void pt_drive_rhs_held(const pt_drive *d, const double *x, const double omega[2], const pt_plan *plan,
+                       const pt_held *held, double *dx);
 /* PhysicalDrive.point / QuasiStaticDrive.point, by the mode */
 void pt_drive_point(const pt_drive *d, const double *x, const double omega[2], const pt_plan *plan, pt_point *p);
 /* the drive's plan (control.make_plan or QuasiStaticDrive.plan) */

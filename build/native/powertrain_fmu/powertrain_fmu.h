@@ -57,6 +57,7 @@ typedef struct PtFmu {
     PtRun run, before;       /* the state; the state at the step's start (undone on non-finite outputs) */
     gnt_dop853 *dop;
     gnt_rodas5p *rod;
+    pt_held held;            /* the step's plan-fixed terms (Co-Simulation; from run.plan and run.omega) */
     double x_new[PT_NX];
     double out[PT_N_OUTPUTS];
     int out_valid;

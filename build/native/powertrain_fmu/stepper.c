@@ -23,7 +23,7 @@ static int rhs(void *user, double t, const double *y, double *dydt)
 {
     const PtFmu *f = (const PtFmu *)user;
     (void)t;
-    pt_drive_rhs(&f->drive, y, f->run.omega, &f->run.plan, dydt);
+    pt_drive_rhs_held(&f->drive, y, f->run.omega, &f->run.plan, &f->held, dydt);
     return 0;
 }
 
@@ -111,6 +111,7 @@ fmi2Status pt_step(FmwInstance *fi, PtFmu *f, double h)
     pt_drive_plan(&f->drive, omega, tau_cmd, run->x[4], run->x[2], run->x[3], &run->plan);
     run->omega[0] = omega[0];
     run->omega[1] = omega[1];
+    pt_drive_hold(&f->drive, run->omega, &run->plan, &f->held);
     noted = pt_note_limits(fi, run, t_start);
     rc = advance(fi, f, t_start + h, &kind, &info);
     if (rc != GNT_ODE_OK) {
