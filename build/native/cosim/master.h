@@ -4,9 +4,11 @@
      components.c      cosim/components.py   FMU instances, every FMI call guarded and timed, the log tail
      coupling.c        cosim/coupling.py     initialization, exchange, Gauss-Seidel with mid-step
                                              extrapolation, Jacobi
-     recorder.c        cosim/recorder.py     results.csv (Python's repr of every value, CSV as csv.writer)
+     recorder.c        cosim/recorder.py     results.csv (Python's repr of every value, CSV as csv.writer),
+                                             formatted and written by a writer thread
      run_description.c cosim/native_master.py  reads the run description that Python writes
      master.c          cosim/master.py (run, _steps) and cosim/progress.py
+   and threads.c (threads.h), the lock and thread of the recorder's writer over pthreads or Win32.
 
    Nothing of the co-simulation's structure is in C: the FMUs, their outputs and inputs, the parameters,
    the connections and which of them are extrapolated all come from the run description, which

@@ -2,28 +2,46 @@
    and writes the same bytes: the header as ",".join(columns), rows with "\r\n" line ends (as csv.writer
    wrote them), every value as Python's repr(float) (the shortest text that reads back to the same double).
 
-   Rows are kept in a preallocated block of doubles and formatted when the block is full, when a second of
-   wall time has passed since the last flush (a long run can be watched and plotted as it goes), at a
-   failure (the rows up to it stay on disk) and at the end. */
+   The stepping thread only copies each row's doubles into a preallocated block. Formatting them (a few
+   microseconds a row: snprintf and strtod) and writing them is the job of one writer thread: a block is
+   handed to it when it is full, when a second of wall time has passed since the last hand-off (a long run
+   can be watched and plotted as it goes), at a failure and at the end, and stepping goes on into the
+   second block meanwhile (double buffering: the stepper waits only if the writer still holds the other
+   block). At a failure and at the end the stepper waits until the writer has the rows on disk. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "master.h"
+#include "threads.h"
 
-#define BLOCK_ROWS 512               /* rows held before they are formatted and written */
-#define FLUSH_WALL_S 1.0             /* at most this long between flushes while rows arrive [s] */
+#define BLOCK_ROWS 512               /* rows held before they are handed to the writer */
+#define FLUSH_WALL_S 1.0             /* at most this long between hand-offs while rows arrive [s] */
 #define REPR_SIZE 32
 
 struct CmRecorder {
     CmRun *run;
-    FILE *file;
     size_t width;                    /* values per row: time and every output */
-    double *block;                   /* BLOCK_ROWS x width */
-    size_t rows;                     /* rows in the block */
+    double *block[2];                /* BLOCK_ROWS x width each: one filled by the stepper, one written */
+
+    /* the stepping thread's */
+    int filling;                     /* the block it fills: block[filling] */
+    size_t rows;                     /* rows in it */
+    double last_flush;               /* cm_clock() of the last hand-off */
+    CmThread *writer;
+
+    /* the writer thread's once it runs (the header is written before) */
+    FILE *file;
     char *line;                      /* one formatted row */
-    double last_flush;               /* cm_clock() */
+
+    /* shared, under `lock` */
+    CmLock *lock;
+    int pending;                     /* block[handed] holds rows for the writer (or it writes them now) */
+    int handed;                      /* 0 or 1 */
+    size_t handed_rows;
+    int stop;                        /* no more blocks: the writer ends */
+    int failed;                      /* writing or flushing the file failed (sticky, as ferror) */
 };
 
 /* The digits and the decimal exponent of the shortest decimal that reads back as `value` (> 0, finite):
@@ -98,34 +116,11 @@ static void write_header(CmRecorder *r) {
     fputs("\r\n", r->file);
 }
 
-/* ResultsRecorder.__enter__: the file and its header. NULL (run->message says why) when it cannot be written. */
-CmRecorder *cm_recorder_open(CmRun *run) {
-    CmRecorder *r = calloc(1, sizeof *r);
-    if (!r) return NULL;
-    r->run = run;
-    r->width = 1 + run->n_outputs;
-    r->block = malloc(BLOCK_ROWS * r->width * sizeof *r->block);
-    r->line = malloc(r->width * (REPR_SIZE + 1) + 3);
-    r->file = fopen(run->results, "wb");                 /* binary: the "\r\n" of csv.writer as they are */
-    if (!r->block || !r->line || !r->file) {
-        snprintf(run->message, sizeof run->message, "cannot write the results file %s", run->results);
-        if (r->file) fclose(r->file);
-        free(r->block);
-        free(r->line);
-        free(r);
-        return NULL;
-    }
-    write_header(r);
-    fflush(r->file);                                     /* the header on disk before the first step */
-    r->last_flush = cm_clock();
-    return r;
-}
-
-/* Format and write the rows of the block, and flush the file. 0, or CM_EXIT_SYSTEM. */
-static int flush(CmRecorder *r) {
+/* In the writer thread: format and write `rows` rows of `block`, and flush the file. 1 when that failed. */
+static int write_rows(CmRecorder *r, const double *block, size_t rows) {
     size_t row, k;
-    for (row = 0; row < r->rows; row++) {
-        const double *values = r->block + row * r->width;
+    for (row = 0; row < rows; row++) {
+        const double *values = block + row * r->width;
         size_t used = 0;
         for (k = 0; k < r->width; k++) {
             if (k) r->line[used++] = ',';
@@ -135,23 +130,115 @@ static int flush(CmRecorder *r) {
         r->line[used++] = '\n';
         fwrite(r->line, 1, used, r->file);
     }
-    r->rows = 0;
-    r->last_flush = cm_clock();
-    if (fflush(r->file) != 0 || ferror(r->file)) {
-        snprintf(r->run->message, sizeof r->run->message, "writing the results file %s failed", r->run->results);
-        return CM_EXIT_SYSTEM;
-    }
-    return 0;
+    return fflush(r->file) != 0 || ferror(r->file);
 }
 
-/* ResultsRecorder.write: a row at t (time, then every output in the FMUs' order). */
+/* The writer thread: every block handed to it written, in turn, until it is told to stop. The lock is
+   released while a block is written, so that the stepper fills the other one meanwhile. */
+static void writer_main(void *arg) {
+    CmRecorder *r = arg;
+    cm_lock(r->lock);
+    for (;;) {
+        const double *block;
+        size_t rows;
+        int failed;
+        while (!r->pending && !r->stop) cm_wait(r->lock);
+        if (!r->pending) break;                      /* stopped, and every block written */
+        block = r->block[r->handed];
+        rows = r->handed_rows;
+        cm_unlock(r->lock);
+        failed = write_rows(r, block, rows);
+        cm_lock(r->lock);
+        r->failed |= failed;
+        r->pending = 0;                              /* the stepper may fill that block again */
+        cm_wake(r->lock);
+    }
+    cm_unlock(r->lock);
+}
+
+/* In the stepping thread: hand the rows of the block being filled to the writer and go on in the other
+   block; first wait if the writer still holds that one, and with `sync` also until these rows are on
+   disk. A write that failed (this one if `sync`, else an earlier one) gives CM_EXIT_SYSTEM, as the
+   synchronous recorder did; the rows are handed on anyway, none is dropped. */
+static int hand_off(CmRecorder *r, int sync) {
+    int failed;
+    cm_lock(r->lock);
+    while (r->pending) cm_wait(r->lock);
+    if (r->rows) {
+        r->handed = r->filling;
+        r->handed_rows = r->rows;
+        r->pending = 1;
+        cm_wake(r->lock);
+    }
+    while (sync && r->pending) cm_wait(r->lock);
+    failed = r->failed;
+    cm_unlock(r->lock);
+    if (r->rows) r->filling = !r->filling;
+    r->rows = 0;
+    r->last_flush = cm_clock();
+    if (!failed) return 0;
+    snprintf(r->run->message, sizeof r->run->message, "writing the results file %s failed", r->run->results);
+    return CM_EXIT_SYSTEM;
+}
+
+/* Tell the writer thread to end once every block handed to it is written, and wait for that. */
+static void stop_writer(CmRecorder *r) {
+    cm_lock(r->lock);
+    r->stop = 1;
+    cm_wake(r->lock);
+    cm_unlock(r->lock);
+    cm_thread_join(r->writer);
+}
+
+static void free_recorder(CmRecorder *r) {
+    cm_lock_free(r->lock);
+    free(r->block[0]);
+    free(r->block[1]);
+    free(r->line);
+    free(r);
+}
+
+/* ResultsRecorder.__enter__: the file and its header, then the writer thread. NULL (run->message says why)
+   when the file cannot be written or the thread not started. */
+CmRecorder *cm_recorder_open(CmRun *run) {
+    CmRecorder *r = calloc(1, sizeof *r);
+    if (!r) return NULL;
+    r->run = run;
+    r->width = 1 + run->n_outputs;
+    r->block[0] = malloc(BLOCK_ROWS * r->width * sizeof *r->block[0]);
+    r->block[1] = malloc(BLOCK_ROWS * r->width * sizeof *r->block[1]);
+    r->line = malloc(r->width * (REPR_SIZE + 1) + 3);
+    r->lock = cm_lock_new();
+    if (r->block[0] && r->block[1] && r->line && r->lock)
+        r->file = fopen(run->results, "wb");             /* binary: the "\r\n" of csv.writer as they are */
+    if (!r->file) {
+        snprintf(run->message, sizeof run->message, "cannot write the results file %s", run->results);
+        free_recorder(r);
+        return NULL;
+    }
+    write_header(r);
+    fflush(r->file);                                     /* the header on disk before the first step */
+    r->writer = cm_thread_start(writer_main, r);
+    if (!r->writer) {
+        snprintf(run->message, sizeof run->message, "cannot start the thread writing the results file %s",
+                 run->results);
+        fclose(r->file);
+        free_recorder(r);
+        return NULL;
+    }
+    r->last_flush = cm_clock();
+    return r;
+}
+
+/* ResultsRecorder.write: a row at t (time, then every output in the FMUs' order), handed to the writer
+   when the block is full or a second has passed since the last hand-off. */
 int cm_recorder_write(CmRecorder *r, double t, const double *outputs) {
-    double *row = r->block + r->rows * r->width;
+    double *row = r->block[r->filling] + r->rows * r->width;
     row[0] = t;
     memcpy(row + 1, outputs, r->run->n_outputs * sizeof *outputs);
     r->rows++;
     r->run->rows++;
-    if (r->rows == BLOCK_ROWS || cm_clock() - r->last_flush >= FLUSH_WALL_S) return flush(r);
+    if (r->rows == BLOCK_ROWS || cm_clock() - r->last_flush >= FLUSH_WALL_S) return hand_off(r, 0);
     return 0;
 }
 
@@ -163,21 +250,22 @@ int cm_recorder_sample(CmRecorder *r, long steps_done, const double *outputs) {
     return 0;
 }
 
-/* ResultsRecorder.stopped: an FMU failed in the step from t: the last values read, at t, on disk now. */
+/* ResultsRecorder.stopped: an FMU failed in the step from t: the last values read, at t, on disk now
+   (before the master reports the failure). */
 int cm_recorder_stopped(CmRecorder *r, double t, const double *outputs) {
     int status = cm_recorder_write(r, t, outputs);
-    return status ? status : flush(r);
+    return status ? status : hand_off(r, 1);
 }
 
-/* ResultsRecorder.__exit__: the rest of the rows, then the file closed. */
+/* ResultsRecorder.__exit__: the rest of the rows on disk, the writer thread joined (on every path: the
+   master closes the recorder it opened whatever stopped the run), then the file closed. */
 int cm_recorder_close(CmRecorder *r) {
-    int status = flush(r);
+    int status = hand_off(r, 1);
+    stop_writer(r);
     if (fclose(r->file) != 0 && !status) {
         snprintf(r->run->message, sizeof r->run->message, "closing the results file %s failed", r->run->results);
         status = CM_EXIT_SYSTEM;
     }
-    free(r->block);
-    free(r->line);
-    free(r);
+    free_recorder(r);
     return status;
 }
