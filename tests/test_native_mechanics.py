@@ -54,6 +54,20 @@ double gnt_test_bench_rhs(gnt_model *model, const double *x, const double *u, do
 }
 """
 
+# the height field point by point (heights and gradients of arrays of points): test-only code, too
+HEIGHT_C = r"""
+#include "model.h"
+void gnt_test_height_field(gnt_model *model, int n, const double *x, const double *y, double extra_x,
+                           double extra_y, double *h, double *hx, double *hy)
+{
+    int k;
+    for (k = 0; k < n; k++) {
+        h[k] = gnt_height(&model->height, x[k], y[k], extra_x, extra_y);
+        gnt_height_gradient(&model->height, x[k], y[k], extra_x, extra_y, hx + k, hy + k);
+    }
+}
+"""
+
 # ------------------------------------------------------------------------------- parameter packing
 # The layout is defined once, in the comment block of build/native/gnt_fmu/model.h ("Parameter array"); the
 # packer that follows it is the native FMU's build step (fmu_packaging/native_data.py), tested here against
@@ -82,6 +96,8 @@ def lib(tmp_path_factory):
     folder = tmp_path_factory.mktemp("native_mechanics")
     bench = folder / "bench.c"
     bench.write_text(BENCH_C)
+    height = folder / "height.c"
+    height.write_text(HEIGHT_C)
     dp, vp = ctypes.POINTER(ctypes.c_double), ctypes.c_void_p
     signatures = (
         ("gnt_model_sizeof", ctypes.c_size_t, ()),
@@ -101,9 +117,10 @@ def lib(tmp_path_factory):
         ("gnt_initial_state", None, (vp, ctypes.c_double, ctypes.c_double, dp, ctypes.c_double,
                                      ctypes.c_double, dp)),
         ("gnt_jackknife_margin", ctypes.c_double, (vp, dp)),
-        ("gnt_test_bench_rhs", ctypes.c_double, (vp, dp, dp, dp, ctypes.c_long)))
-    return build_library([*(NATIVE / s for s in SOURCES), bench], folder / "libgnt_mechanics.so", include=[NATIVE],
-                         signatures=signatures)
+        ("gnt_test_bench_rhs", ctypes.c_double, (vp, dp, dp, dp, ctypes.c_long)),
+        ("gnt_test_height_field", None, (vp, ctypes.c_int, dp, dp, ctypes.c_double, ctypes.c_double, dp, dp, dp)))
+    return build_library([*(NATIVE / s for s in SOURCES), bench, height], folder / "libgnt_mechanics.so",
+                         include=[NATIVE], signatures=signatures)
 
 
 def as_ptr(array: np.ndarray):
@@ -359,6 +376,71 @@ def test_height_field_values_and_gradients_equal_scipy(lib, rng, tmp_path):
         pe_p = model.potential_energy(x, extra)
         assert abs(pe_c - pe_p) <= REL * abs(pe_p) + 1e-12, (x[:2], pe_c, pe_p)
         record("heightmap PE", "pe_entry", abs(pe_c - pe_p) / max(abs(pe_p), 1e-300))
+
+
+def write_heightmap(path, xs, ys, H):
+    """A height-map CSV (H: (len(ys), len(xs))), every value round-tripping exactly."""
+    with open(path, "w") as f:
+        f.write("y\\x," + ",".join(repr(float(x)) for x in xs) + "\n")
+        for y, row in zip(ys, H):
+            f.write(repr(float(y)) + "," + ",".join(repr(float(h)) for h in row) + "\n")
+
+
+def test_height_field_points_equal_scipy(lib, rng, tmp_path):
+    """gnt_height and gnt_height_gradient directly, against the Python HeightField (slope . (x, y) plus
+    scipy's RectBivariateSpline.ev, dx = 1 / dy = 1): thousands of random points inside the grid, the grid
+    lines themselves (the knot cells' borders) and points beyond the grid on every side and corner (FITPACK
+    clamps: the height continued constantly, the gradient the boundary's), with and without the extra slope
+    inputs; on the hills map, the shipped example's 36 x 31 grid and a rough map on an uneven grid far above
+    zero. Each to 1e-12 of the height range of the points inside / the largest gradient there."""
+    from gnt_fmu.terrain import HeightField
+    xs, ys = np.cumsum(rng.uniform(0.3, 3.0, 9)) - 4.0, np.cumsum(rng.uniform(0.2, 2.5, 7)) + 10.0
+    write_heightmap(tmp_path / "rough.csv", xs, ys, 120.0 + rng.normal(0.0, 1.0, (ys.size, xs.size)))
+    raw = vehicle_dict(0, slope=(-0.03, 0.05))
+    raw["terrain"]["heightmap"] = "rough.csv"
+    maps = {"hills": hills_vehicle(tmp_path, 0, "rolling"),
+            "example": load_vehicle(ROOT / "examples" / "g1t_hills.toml"),
+            "rough": vehicle_from_dict(raw, base_dir=tmp_path)}
+    for name, vehicle in maps.items():
+        field = HeightField.from_spec(vehicle.terrain)
+        (x0, x1), (y0, y1) = ((t[3], t[-4]) for t in field._spline.tck[:2])
+        wx, wy = x1 - x0, y1 - y0
+        gx, gy = field._spline.tck[0][3:-3], field._spline.tck[1][3:-3]          # the cells' borders
+        inside = (np.concatenate([rng.uniform(x0, x1, 4000), np.repeat(gx, gy.size), rng.choice(gx, 300)]),
+                  np.concatenate([rng.uniform(y0, y1, 4000), np.tile(gy, gx.size), rng.uniform(y0, y1, 300)]))
+        far = rng.uniform(0.0, 0.4, 600)
+        side = rng.integers(0, 8, far.size)        # the four sides and the four corners
+        ox = np.where(np.isin(side, (0, 4, 5)), x0 - far * wx, np.where(np.isin(side, (1, 6, 7)), x1 + far * wx,
+                                                                        rng.uniform(x0, x1, far.size)))
+        oy = np.where(np.isin(side, (2, 4, 6)), y0 - far * wy, np.where(np.isin(side, (3, 5, 7)), y1 + far * wy,
+                                                                        rng.uniform(y0, y1, far.size)))
+        native = NativeModel(lib, vehicle)
+        assert native.ok, native.message
+        for extra in ((0.0, 0.0), (0.04, -0.07)):
+            scale_h = scale_g = None
+            for where, (px, py) in (("inside", inside), ("outside", (ox, oy))):
+                px, py = np.ascontiguousarray(px, float), np.ascontiguousarray(py, float)
+                h, hx, hy = np.empty(px.size), np.empty(px.size), np.empty(px.size)
+                lib.gnt_test_height_field(native.ptr, px.size, as_ptr(px), as_ptr(py), *extra, as_ptr(h),
+                                          as_ptr(hx), as_ptr(hy))
+                h_p = field.height(px, py, extra)
+                hx_p, hy_p = field.gradient(px, py, extra)
+                if scale_h is None:                 # from the points inside
+                    scale_h, scale_g = np.ptp(h_p), np.hypot(hx_p, hy_p).max()
+                dh = np.abs(h - h_p).max() / scale_h
+                dg = max(np.abs(hx - hx_p).max(), np.abs(hy - hy_p).max()) / scale_g
+                record(f"height field {name} {where}", "h", dh)
+                record(f"height field {name} {where}", "grad", dg)
+                assert dh <= 1e-12 and dg <= 1e-12, (name, where, extra, dh, dg)
+        if name == "hills":                         # beyond the grid: constant across x, the edge's gradient
+            y = np.array([0.3, 0.3])
+            h, hx, hy = np.empty(2), np.empty(2), np.empty(2)
+            for px in (np.array([x1, x1 + 7.0]), np.array([x0, x0 - 7.0])):
+                lib.gnt_test_height_field(native.ptr, 2, as_ptr(px), as_ptr(y), 0.0, 0.0, as_ptr(h), as_ptr(hx),
+                                          as_ptr(hy))
+                slope = vehicle.terrain.slope
+                assert abs(h[1] - h[0] - slope[0] * (px[1] - px[0])) <= 1e-12 * scale_h
+                assert hx[1] == hx[0] and hy[1] == hy[0] and abs(hx[0] - slope[0]) > 1e-3
 
 
 # ---------------------------------------------------------------------------------- terrain areas

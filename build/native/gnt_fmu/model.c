@@ -125,8 +125,8 @@ int gnt_model_init(gnt_model *model, const double *params, size_t n_params, char
     /* one block of doubles: parameters, then the work arrays */
     n_doubles = 59 * (size_t)n + GNT_LUGRE_N + (size_t)n_areas * GNT_AREA_N;
     if (ntx)
-        n_doubles += (size_t)ntx + nty + (size_t)(ntx - 4) * (nty - 4) + (size_t)(ntx - 5) * (nty - 4) +
-                     (size_t)(ntx - 4) * (nty - 5);
+        n_doubles += (size_t)ntx + nty + (size_t)(ntx - 7) + (nty - 7) +
+                     (size_t)GNT_HEIGHT_CELL * (ntx - 7) * (nty - 7);
     model->block = d = (double *)calloc(n_doubles, sizeof(double));
     model->grads = (gnt_segment_gradient *)calloc((size_t)n, sizeof(gnt_segment_gradient));
     if (!model->block || !model->grads) {
@@ -216,20 +216,18 @@ int gnt_model_init(gnt_model *model, const double *params, size_t n_params, char
     model->height.slope_y = params[P_SLOPE_Y];
     model->height.has_map = ntx > 0;
     if (ntx) {
-        const size_t nc = (size_t)(ntx - 4) * (nty - 4);
-        double *tx = TAKE(ntx), *ty = TAKE(nty), *c = TAKE(nc);
-        double *c_dx = TAKE((size_t)(ntx - 5) * (nty - 4)), *c_dy = TAKE((size_t)(ntx - 4) * (nty - 5));
+        double *tx = TAKE(ntx), *ty = TAKE(nty), *inv_wx = TAKE(ntx - 7), *inv_wy = TAKE(nty - 7);
+        double *cells = TAKE((size_t)GNT_HEIGHT_CELL * (ntx - 7) * (nty - 7));
         memcpy(tx, map, (size_t)ntx * sizeof(double));
         memcpy(ty, map + ntx, (size_t)nty * sizeof(double));
-        memcpy(c, map + ntx + nty, nc * sizeof(double));
-        gnt_height_derivative_coefficients(ntx, tx, nty, ty, c, c_dx, c_dy);
+        gnt_height_cells(ntx, tx, nty, ty, map + ntx + nty, inv_wx, inv_wy, cells);   /* c: the parameters' */
         model->height.ntx = ntx;
         model->height.nty = nty;
         model->height.tx = tx;
         model->height.ty = ty;
-        model->height.c = c;
-        model->height.c_dx = c_dx;
-        model->height.c_dy = c_dy;
+        model->height.inv_wx = inv_wx;
+        model->height.inv_wy = inv_wy;
+        model->height.cells = cells;
     }
     /* work arrays */
     model->tw.w = TAKE(n);

@@ -5,19 +5,44 @@
 #include "terrain.h"
 
 #define KX 3          /* bicubic (kx = ky = 3) */
+#define K1 (KX + 1)   /* basis functions per cell and direction */
 
-/* The k + 1 non-zero B-splines of degree k at t[l-1] <= x < t[l] (1-based l as FITPACK's fpbspl), by the
- * de Boor-Cox recurrence; a zero weight where knots coincide. t is 0-based here. With h2 not NULL, the
- * recurrence's degree-2 stage is kept there (k = 3): these are the values fpbspl gives for degree 2 on the
- * knots t + 1 at l - 1 (the derivative spline's), as that call meets the same knots in the same order. */
-static void fpbspl(const double *t, int k, double x, int l, double *h, double *h2)
+/* The cell of arg in t (n knots): FITPACK fpbisp's search after clamping arg onto [t(k+1), t(n-k)]. arg is
+ * clamped in place; returns the 0-based cell l - k1 (1-based l, t(l) <= arg < t(l+1), l <= n - k1), which is
+ * also the first of the cell's k + 1 B-spline coefficients. */
+static int knot_cell(const double *t, int n, double *arg)
 {
-    double hh[KX + 1];
+    const int nk1 = n - K1;
+    const double tb = t[K1 - 1], te = t[nk1];
+    int l = K1, hi = nk1;                                    /* 1-based */
+    if (*arg < tb)
+        *arg = tb;
+    if (*arg > te)
+        *arg = te;
+    /* fpbisp walks l up from k1 while t(l+1) <= arg and l < nk1; the same l by bisection (t is sorted) */
+    while (l < hi) {
+        const int mid = (l + hi + 1) / 2;
+        if (t[mid - 1] <= *arg)
+            l = mid;
+        else
+            hi = mid - 1;
+    }
+    return l - K1;
+}
+
+/* FITPACK fpbspl's de Boor-Cox recurrence at x = t(l) + s in the cell t(l) <= x < t(l+1) (1-based l, t
+ * 0-based), with every stage kept: nb[j][0..j] are the j + 1 non-zero B-splines of degree j there (a zero
+ * weight where knots coincide). Degree 3 - p is the basis of the p-th derivative spline (parder's
+ * coefficients below). x enters only through s and knot differences, t(li) - x = (t(li) - t(l)) - s and
+ * x - t(lj) = (t(l) - t(lj)) + s, so that x itself need not be representable (a cell's centre). */
+static void fpbspl_stages(const double *t, int l, double s, double nb[K1][K1])
+{
+    const double tl = t[l - 1];
     int i, j;
-    h[0] = 1.0;
-    for (j = 1; j <= k; j++) {
-        for (i = 0; i < j; i++)
-            hh[i] = h[i];
+    nb[0][0] = 1.0;
+    for (j = 1; j <= KX; j++) {
+        const double *hh = nb[j - 1];
+        double *h = nb[j];
         h[0] = 0.0;
         for (i = 1; i <= j; i++) {
             const int li = l + i, lj = li - j;               /* 1-based */
@@ -28,74 +53,108 @@ static void fpbspl(const double *t, int k, double x, int l, double *h, double *h
                 continue;
             }
             f = hh[i - 1] / (tli - tlj);
-            h[i - 1] = h[i - 1] + f * (tli - x);
-            h[i] = f * (x - tlj);
+            h[i - 1] = h[i - 1] + f * ((tli - tl) - s);
+            h[i] = f * ((tl - tlj) + s);
         }
-        if (j == 2 && h2)
-            for (i = 0; i <= 2; i++)
-                h2[i] = h[i];
     }
 }
 
-/* Knot interval of arg in t (n knots, degree k), FITPACK fpbisp's search after clamping arg onto
- * [t(k+1), t(n-k)]: returns the 0-based first coefficient index and fills the k + 1 basis values (and with
- * h2, k = 3, the degree-2 ones of the derivative spline, whose clamp range and first index are the same). */
-static int knot_span(const double *t, int n, int k, double arg, double *h, double *h2)
+/* FITPACK parder's derivative coefficients from one cell's k + 1 coefficients d (first coefficient index ix,
+ * knots t 0-based): out[p][0..3-p] are those of the p-th derivative spline that are non-zero on the cell, by
+ * differences of the data (a derivative carries only the variation, not the height itself). Every divisor
+ * spans the cell, so it is > 0 for a cell of positive width. */
+static void cell_derivatives(const double *t, int ix, const double d[K1], double out[K1][K1])
 {
-    const int k1 = k + 1, nk1 = n - k1;
-    const double tb = t[k1 - 1], te = t[nk1];
-    int l = k1, hi = nk1;                                    /* 1-based */
-    if (arg < tb)
-        arg = tb;
-    if (arg > te)
-        arg = te;
-    /* fpbisp walks l up from k1 while t(l+1) <= arg and l < nk1; the same l by bisection (t is sorted) */
-    while (l < hi) {
-        const int mid = (l + hi + 1) / 2;
-        if (t[mid - 1] <= arg)
-            l = mid;
-        else
-            hi = mid - 1;
+    int p, i;
+    for (i = 0; i < K1; i++)
+        out[0][i] = d[i];
+    for (p = 1; p <= KX; p++) {
+        const double ak = KX + 1 - p;
+        for (i = 0; i <= KX - p; i++)
+            out[p][i] = (out[p - 1][i + 1] - out[p - 1][i]) * ak / (t[ix + i + K1] - t[ix + i + p]);
     }
-    fpbspl(t, k, arg, l, h, h2);
-    return l - k1;
 }
 
-/* fpbisp's sum over the (kx + 1) (ky + 1) coefficients from c[lx * row + ly] (row: coefficients per x row) */
-static double tensor_sum(const double *c, int row, int lx, int ly, const double *wx, int kx, const double *wy, int ky)
+void gnt_height_cells(int ntx, const double *tx, int nty, const double *ty, const double *c, double *inv_wx,
+                      double *inv_wy, double *cells)
 {
-    double sp = 0.0;
-    int l1 = lx * row + ly, i1, j1;
-    for (i1 = 0; i1 <= kx; i1++) {
-        int l2 = l1;
-        for (j1 = 0; j1 <= ky; j1++) {
-            sp = sp + c[l2] * wx[i1] * wy[j1];
-            l2++;
-        }
-        l1 += row;
+    const int ncx = ntx - 2 * KX - 1, ncy = nty - 2 * KX - 1, row = nty - K1;
+    static const double INV_FACTORIAL[K1] = {1.0, 1.0, 0.5, 1.0 / 6.0};
+    int ix, iy, i, j, p, q;
+    for (ix = 0; ix < ncx; ix++) {
+        const double w = tx[ix + K1] - tx[ix + KX];
+        inv_wx[ix] = w > 0.0 ? 1.0 / w : 0.0;
     }
-    return sp;
+    for (iy = 0; iy < ncy; iy++) {
+        const double w = ty[iy + K1] - ty[iy + KX];
+        inv_wy[iy] = w > 0.0 ? 1.0 / w : 0.0;
+    }
+    /* Per cell the Taylor coefficients at its centre (x0, y0) = (tx[ix+3] + wx/2, ty[iy+3] + wy/2) in
+       u = (x - x0) / wx, v = (y - y0) / wy, both in [-1/2, 1/2] on the cell (the powers of a centred coordinate
+       stay small, so Horner's rule adds little round-off): a[4 p + q] = wx^p wy^q / (p! q!) times
+       d^(p+q) h / dx^p dy^q at the centre, each derivative the mixed derivative spline (parder's coefficients:
+       differences of c in x, then in y) summed with the bases of degrees 3 - p and 3 - q there (fpbspl's
+       stages). Each coefficient is thus as accurate as FITPACK's own derivative of that order. */
+    for (ix = 0; ix < ncx; ix++) {
+        const double wx = tx[ix + K1] - tx[ix + KX];
+        double nx[K1][K1];
+        if (wx > 0.0)
+            fpbspl_stages(tx, ix + K1, 0.5 * wx, nx);
+        for (iy = 0; iy < ncy; iy++) {
+            const double wy = ty[iy + K1] - ty[iy + KX];
+            double *a = cells + (size_t)GNT_HEIGHT_CELL * ((size_t)ix * ncy + iy);
+            double ny[K1][K1], dxy[K1][K1][K1][K1], col[K1], sx, sy;
+            for (p = 0; p < GNT_HEIGHT_CELL; p++)
+                a[p] = 0.0;
+            /* a zero-width cell is met only at the clamped end of degenerate knots, where fpbspl's basis is
+               all zero: the spline and its gradient are 0 there, as with zero coefficients */
+            if (!(wx > 0.0) || !(wy > 0.0))
+                continue;
+            fpbspl_stages(ty, iy + K1, 0.5 * wy, ny);
+            /* x derivatives of each of the 4 columns, then y derivatives of each: dxy[p][q][i][j] */
+            for (j = 0; j < K1; j++) {
+                double out[K1][K1];
+                for (i = 0; i < K1; i++)
+                    col[i] = c[(size_t)(ix + i) * row + iy + j];
+                cell_derivatives(tx, ix, col, out);
+                for (p = 0; p < K1; p++)
+                    for (i = 0; i <= KX - p; i++)
+                        dxy[p][0][i][j] = out[p][i];
+            }
+            for (p = 0; p < K1; p++)
+                for (i = 0; i <= KX - p; i++) {
+                    double out[K1][K1];
+                    cell_derivatives(ty, iy, dxy[p][0][i], out);
+                    for (q = 1; q < K1; q++)
+                        for (j = 0; j <= KX - q; j++)
+                            dxy[p][q][i][j] = out[q][j];
+                }
+            sx = 1.0;
+            for (p = 0; p < K1; p++, sx *= wx) {
+                sy = 1.0;
+                for (q = 0; q < K1; q++, sy *= wy) {
+                    double s = 0.0;
+                    for (i = 0; i <= KX - p; i++)
+                        for (j = 0; j <= KX - q; j++)
+                            s = s + dxy[p][q][i][j] * nx[KX - p][i] * ny[KX - q][j];
+                    a[K1 * p + q] = s * (sx * INV_FACTORIAL[p]) * (sy * INV_FACTORIAL[q]);
+                }
+            }
+        }
+    }
 }
 
-void gnt_height_derivative_coefficients(int ntx, const double *tx, int nty, const double *ty, const double *c,
-                                        double *c_dx, double *c_dy)
+/* The cell's coefficients and the local coordinates (u, v) in [-1/2, 1/2] of (x, y), clamped as FITPACK does
+ * (with the cell's 1 / width 0, a zero-width cell's, u is -1/2 and unused). */
+static const double *locate(const gnt_height_field *hf, double x, double y, double *u, double *v, int *ix,
+                            int *iy)
 {
-    const int nkx1 = ntx - KX - 1, nky1 = nty - KX - 1;
-    const double ak = KX;
-    int i, j;
-    /* d/dx (parder, nux = 1): differences of consecutive x rows, same row length nky1 */
-    for (i = 0; i < nkx1 - 1; i++) {
-        const double fac = tx[i + 1 + KX] - tx[i + 1];
-        for (j = 0; j < nky1; j++)
-            c_dx[i * nky1 + j] = fac > 0.0 ? (c[(i + 1) * nky1 + j] - c[i * nky1 + j]) * ak / fac : c[i * nky1 + j];
-    }
-    /* d/dy (nuy = 1): differences of consecutive y columns, rows compacted to nky1 - 1 */
-    for (i = 0; i < nkx1; i++)
-        for (j = 0; j < nky1 - 1; j++) {
-            const double fac = ty[j + 1 + KX] - ty[j + 1];
-            c_dy[i * (nky1 - 1) + j] = fac > 0.0 ? (c[i * nky1 + j + 1] - c[i * nky1 + j]) * ak / fac
-                                                 : c[i * nky1 + j];
-        }
+    const int cx = knot_cell(hf->tx, hf->ntx, &x), cy = knot_cell(hf->ty, hf->nty, &y);
+    *u = (x - hf->tx[cx + KX]) * hf->inv_wx[cx] - 0.5;
+    *v = (y - hf->ty[cy + KX]) * hf->inv_wy[cy] - 0.5;
+    *ix = cx;
+    *iy = cy;
+    return hf->cells + (size_t)GNT_HEIGHT_CELL * ((size_t)cx * (hf->nty - 2 * KX - 1) + cy);
 }
 
 double gnt_height(const gnt_height_field *hf, double x, double y, double extra_x, double extra_y)
@@ -103,10 +162,12 @@ double gnt_height(const gnt_height_field *hf, double x, double y, double extra_x
     const double sx = hf->slope_x + extra_x, sy = hf->slope_y + extra_y;
     double h = sx * x + sy * y;
     if (hf->has_map) {
-        double wx[KX + 1], wy[KX + 1];
-        const int lx = knot_span(hf->tx, hf->ntx, KX, x, wx, NULL);
-        const int ly = knot_span(hf->ty, hf->nty, KX, y, wy, NULL);
-        h = h + tensor_sum(hf->c, hf->nty - KX - 1, lx, ly, wx, KX, wy, KX);                      /* fpbisp */
+        double u, v, r[K1];
+        int ix, iy, p;
+        const double *a = locate(hf, x, y, &u, &v, &ix, &iy);
+        for (p = 0; p < K1; p++, a += K1)                                        /* Horner in v, then u */
+            r[p] = ((a[3] * v + a[2]) * v + a[1]) * v + a[0];
+        h = h + (((r[3] * u + r[2]) * u + r[1]) * u + r[0]);
     }
     return h;
 }
@@ -117,13 +178,17 @@ void gnt_height_gradient(const gnt_height_field *hf, double x, double y, double 
     *hx = hf->slope_x + extra_x;
     *hy = hf->slope_y + extra_y;
     if (hf->has_map) {
-        /* pardeu: the derivative spline has the inner knots and one degree less in that direction; its fpbisp
-           on (tx + 1, degree 2) meets the degree-3 search's span less one, so both bases come from one search */
-        double wx[KX + 1], wy[KX + 1], wx2[KX], wy2[KX];
-        const int lx = knot_span(hf->tx, hf->ntx, KX, x, wx, wx2), ly = knot_span(hf->ty, hf->nty, KX, y, wy, wy2);
-        const int row = hf->nty - KX - 1;
-        *hx = *hx + tensor_sum(hf->c_dx, row, lx, ly, wx2, KX - 1, wy, KX);
-        *hy = *hy + tensor_sum(hf->c_dy, row - 1, lx, ly, wx, KX, wy2, KX - 1);
+        /* the cell polynomial differentiated; outside the knot range the point is clamped, so the gradient
+           is the boundary's (FITPACK's pardeu clamps the same way) */
+        double u, v, r[K1], rv[K1];
+        int ix, iy, p;
+        const double *a = locate(hf, x, y, &u, &v, &ix, &iy);
+        for (p = 0; p < K1; p++, a += K1) {
+            r[p] = ((a[3] * v + a[2]) * v + a[1]) * v + a[0];
+            rv[p] = (3.0 * a[3] * v + 2.0 * a[2]) * v + a[1];
+        }
+        *hx = *hx + ((3.0 * r[3] * u + 2.0 * r[2]) * u + r[1]) * hf->inv_wx[ix];
+        *hy = *hy + (((rv[3] * u + rv[2]) * u + rv[1]) * u + rv[0]) * hf->inv_wy[iy];
     }
 }
 

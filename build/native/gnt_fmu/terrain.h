@@ -6,10 +6,14 @@
  * RectBivariateSpline(x, y, H.T, kx=3, ky=3) (FITPACK regrid, s = 0: interpolating, knots at the grid
  * ends with multiplicity 4 and at the interior grid points x[2..nx-3]); its knots tx, ty and B-spline
  * coefficients c (row-major, y fastest: c[ix (nty - 4) + iy]) are computed by scipy at build time and
- * passed in. Evaluation follows FITPACK's bispeu/pardeu (fpbisp, fpbspl, the derivative coefficients of
- * parder) operation by operation, so that values agree with scipy to round-off. As in FITPACK, a point
- * outside the knot range is clamped onto it (the height is continued constantly and the gradient is the
- * boundary's; keep routes inside the grid).
+ * passed in. When a model is made, the spline is converted, per knot cell, to its bicubic polynomial in
+ * the cell's centred local coordinates u = (x - x0) / wx in [-1/2, 1/2] (x0 the cell's centre, wx its width)
+ * and v likewise: power basis, 16 Taylor coefficients at the centre, from FITPACK parder's derivative
+ * coefficients and fpbspl's bases. A point is then evaluated by FITPACK fpbisp's cell search and Horner's
+ * rule, the gradient by differentiating the same polynomial; values agree with scipy's bispeu/pardeu to
+ * round-off. As in FITPACK, a point outside the knot
+ * range is clamped onto it (the height is continued constantly and the gradient is the boundary's; keep
+ * routes inside the grid).
  *
  * Terrain areas blend in with a smooth box w = s(x) s(y), s(x) = (tanh((x - x_min)/l) - tanh((x - x_max)/l))/2
  * (l the smoothing length [m]), later areas over earlier ones. */
@@ -20,14 +24,17 @@
 
 #define GNT_LUGRE_N 6   /* mu_s [1], mu_c [1], v_s [m/s], sigma0 [1/m], sigma1 [s/m], sigma2 [s/m] */
 
+#define GNT_HEIGHT_CELL 16   /* power-basis coefficients of a knot cell's bicubic */
+
 typedef struct {
     double slope_x, slope_y;     /* constant gradient of the vehicle file [1] */
     int has_map;                 /* 0: a plane */
     int ntx, nty;                /* number of knots in x and y */
     const double *tx, *ty;       /* knots [m] */
-    const double *c;             /* B-spline coefficients [m], (ntx - 4) x (nty - 4) */
-    const double *c_dx;          /* coefficients of dh/dx [1] (degree 2 in x), (ntx - 5) x (nty - 4) */
-    const double *c_dy;          /* coefficients of dh/dy [1] (degree 2 in y), (ntx - 4) x (nty - 5) */
+    const double *inv_wx;        /* 1 / width of each x cell [1/m] (0 for a zero-width cell), ntx - 7 */
+    const double *inv_wy;        /* the same in y, nty - 7 */
+    const double *cells;         /* per cell (ix (nty - 7) + iy) GNT_HEIGHT_CELL coefficients [m]: a[4 p + q]
+                                    of u^p v^q, u = (x - tx[ix+3]) / wx - 1/2, v likewise */
 } gnt_height_field;
 
 /* Per segment: gradients [1] at the CoM, right and left wheel, and cos of the inclination at the wheels. */
@@ -36,10 +43,10 @@ typedef struct {
     double cos_right, cos_left;
 } gnt_segment_gradient;
 
-/* Derivative coefficients of a height map (FITPACK parder): c_dx needs (ntx-5)(nty-4) doubles and c_dy
- * (ntx-4)(nty-5). Called once when a model is made. */
-void gnt_height_derivative_coefficients(int ntx, const double *tx, int nty, const double *ty, const double *c,
-                                        double *c_dx, double *c_dy);
+/* The cell polynomials of a height map (knots tx, ty, B-spline coefficients c): inv_wx needs ntx - 7
+ * doubles, inv_wy nty - 7 and cells GNT_HEIGHT_CELL (ntx - 7)(nty - 7). Called once when a model is made. */
+void gnt_height_cells(int ntx, const double *tx, int nty, const double *ty, const double *c, double *inv_wx,
+                      double *inv_wy, double *cells);
 
 /* h [m] at (x, y); extra_* is a gradient added on top (the slope_x, slope_y inputs) [1]. */
 double gnt_height(const gnt_height_field *hf, double x, double y, double extra_x, double extra_y);
