@@ -222,11 +222,23 @@ void gnt_segment_gradients(const gnt_height_field *hf, int n, const gnt_chain_po
     }
 }
 
+/* tanh, without the call where it is +-1 to the last bit: |z| >= 20 leaves 1 - tanh|z| = 2 / (e^2|z| + 1)
+   below 1e-17, under half an ulp of 1 (most wheels are far from most areas' edges) */
+static double smooth_sign(double z)
+{
+    if (z >= 20.0)
+        return 1.0;
+    if (z <= -20.0)
+        return -1.0;
+    return tanh(z);
+}
+
 /* Smooth-box weight of one area at (x, y). */
 static double area_weight(const double *area, double k, double x, double y)
 {
     const double x0 = area[1], x1 = area[2], y0 = area[3], y1 = area[4];
-    return 0.25 * (tanh((x - x0) * k) - tanh((x - x1) * k)) * (tanh((y - y0) * k) - tanh((y - y1) * k));
+    return 0.25 * (smooth_sign((x - x0) * k) - smooth_sign((x - x1) * k))
+                * (smooth_sign((y - y0) * k) - smooth_sign((y - y1) * k));
 }
 
 double gnt_terrain_coefficient(const gnt_terrain_types *tt, int segment, double x, double y)
