@@ -25,6 +25,7 @@ numbers as ``repr(float)`` (``strtod`` reads them back to the same double), in t
     coupling        gauss-seidel  or jacobi
     results /path/results.csv
     progress        1
+    writer_thread   1             results.csv formatted in a thread of its own (0: in the stepping one)
     fmu     <name> <modelIdentifier> <guid> <library path> <resource URI>    in coupling.ORDER
     output  real|boolean|integer <value reference> <name>                    the FMU's outputs, as the
     input   <value reference> <name>                                         columns; its connected inputs
@@ -174,11 +175,11 @@ def _inputs(target: str) -> list[str]:
 
 
 def describe(components: dict[str, _FMU], t_end: float, h: float, n_steps: int, every: int, coupling: str,
-             results_csv: Path, progress: bool, parameters: dict) -> str:
+             results_csv: Path, progress: bool, parameters: dict, writer_thread: bool = True) -> str:
     """The run description's text (format: this module's docstring)."""
     lines = ["\t".join(FORMAT), f"t_end\t{t_end!r}", f"step\t{h!r}", f"steps\t{n_steps}", f"output_every\t{every}",
              f"coupling\t{coupling}", f"results\t{_field(str(results_csv), 'results_csv')}",
-             f"progress\t{int(bool(progress))}"]
+             f"progress\t{int(bool(progress))}", f"writer_thread\t{int(bool(writer_thread))}"]
     for name in ORDER:
         c = components[name]
         lines.append("\t".join(["fmu", _field(name, "FMU name"), _field(c.identifier, "modelIdentifier"),
@@ -272,14 +273,16 @@ def _died(proc, results_csv: Path) -> NativeMasterError:
 
 def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = True, step: float | None = None,
         coupling: str | None = None, iterations: int = 0, iteration_tol: float = 1e-6,
-        parameters: dict | None = None) -> RunResult:
+        parameters: dict | None = None, writer_thread: bool = True) -> RunResult:
     """Run the co-simulation in the compiled master; :func:`cosim.master.run`'s arguments and result.
 
     ``final`` and ``initial`` are the last and the first row of ``results_csv``; ``fmu_time_s`` is the
     wall time inside each FMU's calls while stepping and ``stepping_s`` that of the steps, as the C master
     clocks them. ``iterations`` > 0 is not supported
-    (:class:`NativeMasterError`: use the FMPy master), nor is ``iteration_tol`` used. Raises
-    :class:`NativeMasterError` for bad arguments, an FMU the master cannot load, or a master that died."""
+    (:class:`NativeMasterError`: use the FMPy master), nor is ``iteration_tol`` used. ``writer_thread``:
+    results.csv formatted on a second thread (faster when a core is free; a study running a worker per core
+    turns it off). Raises :class:`NativeMasterError` for bad arguments, an FMU the master cannot load, or a
+    master that died."""
     h = step or scenario.step
     coupling = coupling or scenario.coupling
     _check_arguments(scenario, fmus, h, coupling, iterations)
@@ -294,7 +297,7 @@ def run(scenario, fmus: dict[str, Path], results_csv: Path, progress: bool = Tru
         every = max(1, int(round(scenario.output_interval / h)))
         description = Path(tmp) / "run.txt"
         description.write_text(describe(components, scenario.t_end, h, n_steps, every, coupling, results_csv,
-                                        progress, parameters or {}), encoding="utf-8")
+                                        progress, parameters or {}, writer_thread), encoding="utf-8")
         proc = subprocess.run([str(exe), str(description)], stdout=subprocess.PIPE,
                               stderr=None if progress else subprocess.PIPE)
     wall = _time.perf_counter() - start_wall

@@ -6,6 +6,8 @@ exception. ``function`` runs one job (default :func:`gnt_studies.runner.run_poin
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 from .runner import PointJob, run_point
 
 
@@ -27,7 +29,7 @@ def local_results(jobs, workers: int, attempts: int = 3, function=None):
     from concurrent.futures.process import BrokenProcessPool
 
     tries = {job.id: 0 for job in jobs}
-    pending = list(jobs)
+    pending = [replace(job, writer_thread=False) for job in jobs]   # a worker per core: no thread to spare
     while pending:
         retry = []
         with ProcessPoolExecutor(max_workers=workers, mp_context=_start_method(pending)) as pool:
@@ -72,8 +74,9 @@ def dask_results(jobs, scheduler, function=None):
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     run_tag = uuid.uuid4().hex[:8]          # keys unique per run: a shared client may hold older ones
     try:
-        futures = {client.submit(function, job, key=f"point-{job.id}-{run_tag}", pure=False, retries=2): job
-                   for job in jobs}
+        futures = {client.submit(function, replace(job, writer_thread=False), key=f"point-{job.id}-{run_tag}",
+                                 pure=False, retries=2): job
+                   for job in jobs}                # a task per core: no thread to spare
         for future in as_completed(list(futures)):
             try:
                 yield future.result()

@@ -43,6 +43,7 @@ class PointJob:
     speed_tolerance: float = 0.15
     soc_min: float | None = None
     engine: str = "fmpy"                     # "compiled" (cosim.native_master) or "fmpy" (cosim.master)
+    writer_thread: bool = True               # compiled: results.csv formatted on a second thread
 
 
 # ------------------------------------------------------------------ structures
@@ -190,9 +191,12 @@ def run_point(job: PointJob) -> dict:
         # written under a name of this process, renamed when complete: a run on a worker that dies
         # (and is rerun elsewhere) never leaves a partial results.csv
         partial = csv_path.with_name(f"results.{os.getpid()}.partial.csv")
-        engine = native_master.run if job.engine == "compiled" else master.run
-        result = engine(scenario, {k: Path(v) for k, v in job.fmus.items()}, partial, progress=False,
-                        parameters=job.parameters)
+        fmus = {k: Path(v) for k, v in job.fmus.items()}
+        if job.engine == "compiled":
+            result = native_master.run(scenario, fmus, partial, progress=False, parameters=job.parameters,
+                                       writer_thread=job.writer_thread)
+        else:
+            result = master.run(scenario, fmus, partial, progress=False, parameters=job.parameters)
         if partial.exists():                    # not written when initialization failed
             partial.replace(csv_path)
         if not result.completed:

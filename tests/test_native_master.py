@@ -87,6 +87,25 @@ def test_pythonfmu_fmus_run_in_the_compiled_master(built):
     assert compiled.completed and compiled.steps == 100
 
 
+def test_results_without_the_writer_thread_are_the_same_bytes(built):
+    """writer_thread=False (a study's workers): the stepping thread writes the rows itself, the same file,
+    also when an FMU fails (the jackknife drive: rows up to the failure)."""
+    scenario, fmus, tmp = built
+    threaded, inline = tmp / "threaded.csv", tmp / "inline.csv"
+    a = native_master.run(scenario, fmus, threaded, progress=False)
+    b = native_master.run(scenario, fmus, inline, progress=False, writer_thread=False)
+    assert a.completed and b.completed and inline.read_bytes() == threaded.read_bytes()
+    folder = tmp / "jackknife_inline"
+    folder.mkdir()
+    failing = load_scenario(write_scenario(folder, driver=JACKKNIFE_DRIVER, t_end=6.0))
+    fmus = {**fmus, "driver": master.build_fmu("driver", failing, folder / "fmus")}
+    a = native_master.run(failing, fmus, folder / "threaded.csv", progress=False)
+    b = native_master.run(failing, fmus, folder / "inline.csv", progress=False, writer_thread=False)
+    assert not a.completed and (b.completed, b.message, b.t_end) == (a.completed, a.message, a.t_end)
+    assert (folder / "inline.csv").read_bytes() == (folder / "threaded.csv").read_bytes()
+    assert len((folder / "inline.csv").read_bytes().splitlines()) > 30          # rows up to the failure
+
+
 def test_jackknife_stops_both_masters_alike(built):
     """Spinning the tractor on the spot jackknifes the trailers (test_cosim's case): the vehicle FMU's
     Discard gives the Python master's message and the rows up to it, the row at its time included."""

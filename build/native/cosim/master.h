@@ -81,6 +81,7 @@ typedef struct {
     double t_end, h;            /* [s] */
     long n_steps, every;        /* communication steps; steps between results rows */
     int jacobi, progress;
+    int writer_thread;          /* results.csv formatted on a thread of its own (1, the default) or inline */
     char *results;              /* results.csv */
     size_t n_fmus, n_outputs;   /* FMUs in cosim.coupling.ORDER; every output of every FMU */
     CmComponent *fmus;

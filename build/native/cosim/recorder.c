@@ -7,7 +7,10 @@
    handed to it when it is full, when a second of wall time has passed since the last hand-off (a long run
    can be watched and plotted as it goes), at a failure and at the end, and stepping goes on into the
    second block meanwhile (double buffering: the stepper waits only if the writer still holds the other
-   block). At a failure and at the end the stepper waits until the writer has the rows on disk. */
+   block). At a failure and at the end the stepper waits until the writer has the rows on disk. With
+   `writer_thread 0` in the run description (a study running a worker per core, where a second thread only
+   competes with the other workers) the stepping thread formats and writes the rows itself at the same
+   moments. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -162,6 +165,14 @@ static void writer_main(void *arg) {
    synchronous recorder did; the rows are handed on anyway, none is dropped. */
 static int hand_off(CmRecorder *r, int sync) {
     int failed;
+    if (!r->writer) {                                /* writer_thread 0: the rows written here and now */
+        if (r->rows) r->failed |= write_rows(r, r->block[r->filling], r->rows);
+        r->rows = 0;
+        r->last_flush = cm_clock();
+        if (!r->failed) return 0;
+        snprintf(r->run->message, sizeof r->run->message, "writing the results file %s failed", r->run->results);
+        return CM_EXIT_SYSTEM;
+    }
     cm_lock(r->lock);
     while (r->pending) cm_wait(r->lock);
     if (r->rows) {
@@ -183,6 +194,7 @@ static int hand_off(CmRecorder *r, int sync) {
 
 /* Tell the writer thread to end once every block handed to it is written, and wait for that. */
 static void stop_writer(CmRecorder *r) {
+    if (!r->writer) return;
     cm_lock(r->lock);
     r->stop = 1;
     cm_wake(r->lock);
@@ -218,8 +230,8 @@ CmRecorder *cm_recorder_open(CmRun *run) {
     }
     write_header(r);
     fflush(r->file);                                     /* the header on disk before the first step */
-    r->writer = cm_thread_start(writer_main, r);
-    if (!r->writer) {
+    if (run->writer_thread) r->writer = cm_thread_start(writer_main, r);
+    if (run->writer_thread && !r->writer) {
         snprintf(run->message, sizeof run->message, "cannot start the thread writing the results file %s",
                  run->results);
         fclose(r->file);

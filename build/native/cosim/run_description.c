@@ -211,7 +211,7 @@ static int finite_positive(Parser *p, const char *text, const char *what, double
     return status;
 }
 
-/* the settings: t_end, step, steps, output_every, coupling, results, progress */
+/* the settings: t_end, step, steps, output_every, coupling, results, progress, writer_thread */
 static int record_setting(Parser *p, char **f, int n) {
     CmRun *run = p->run;
     const char *key = f[0];
@@ -224,6 +224,12 @@ static int record_setting(Parser *p, char **f, int n) {
         long on;
         int status = whole(p, f[1], "progress", 0, &on);
         run->progress = on != 0;
+        return status;
+    }
+    if (!strcmp(key, "writer_thread")) {
+        long on;
+        int status = whole(p, f[1], "writer_thread", 0, &on);
+        run->writer_thread = on != 0;
         return status;
     }
     if (!strcmp(key, "results")) {
@@ -302,6 +308,7 @@ int cm_read_description(const char *path, CmRun *run) {
     memset(&p, 0, sizeof p);
     p.run = run;
     p.path = path;
+    run->writer_thread = 1;                          /* the default when the record is left out */
     if (!file) {
         snprintf(run->message, sizeof run->message, "cannot read the run description %s", path);
         return CM_EXIT_BAD_DESCRIPTION;
