@@ -167,24 +167,21 @@ static int hand_off(CmRecorder *r, int sync) {
     int failed;
     if (!r->writer) {                                /* writer_thread 0: the rows written here and now */
         if (r->rows) r->failed |= write_rows(r, r->block[r->filling], r->rows);
-        r->rows = 0;
-        r->last_flush = cm_clock();
-        if (!r->failed) return 0;
-        snprintf(r->run->message, sizeof r->run->message, "writing the results file %s failed", r->run->results);
-        return CM_EXIT_SYSTEM;
+        failed = r->failed;
+    } else {
+        cm_lock(r->lock);
+        while (r->pending) cm_wait(r->lock);
+        if (r->rows) {
+            r->handed = r->filling;
+            r->handed_rows = r->rows;
+            r->pending = 1;
+            cm_wake(r->lock);
+        }
+        while (sync && r->pending) cm_wait(r->lock);
+        failed = r->failed;
+        cm_unlock(r->lock);
+        if (r->rows) r->filling = !r->filling;
     }
-    cm_lock(r->lock);
-    while (r->pending) cm_wait(r->lock);
-    if (r->rows) {
-        r->handed = r->filling;
-        r->handed_rows = r->rows;
-        r->pending = 1;
-        cm_wake(r->lock);
-    }
-    while (sync && r->pending) cm_wait(r->lock);
-    failed = r->failed;
-    cm_unlock(r->lock);
-    if (r->rows) r->filling = !r->filling;
     r->rows = 0;
     r->last_flush = cm_clock();
     if (!failed) return 0;

@@ -211,6 +211,14 @@ static int finite_positive(Parser *p, const char *text, const char *what, double
     return status;
 }
 
+/* A 0/1 setting: a whole number, anything but 0 on. */
+static int switch_setting(Parser *p, const char *text, const char *what, int *out) {
+    long on;
+    int status = whole(p, text, what, 0, &on);
+    *out = on != 0;
+    return status;
+}
+
 /* the settings: t_end, step, steps, output_every, coupling, results, progress, writer_thread */
 static int record_setting(Parser *p, char **f, int n) {
     CmRun *run = p->run;
@@ -220,18 +228,8 @@ static int record_setting(Parser *p, char **f, int n) {
     if (!strcmp(key, "step")) return finite_positive(p, f[1], "step", &run->h);
     if (!strcmp(key, "steps")) return whole(p, f[1], "steps", 0, &run->n_steps);
     if (!strcmp(key, "output_every")) return whole(p, f[1], "output_every", 1, &run->every);
-    if (!strcmp(key, "progress")) {
-        long on;
-        int status = whole(p, f[1], "progress", 0, &on);
-        run->progress = on != 0;
-        return status;
-    }
-    if (!strcmp(key, "writer_thread")) {
-        long on;
-        int status = whole(p, f[1], "writer_thread", 0, &on);
-        run->writer_thread = on != 0;
-        return status;
-    }
+    if (!strcmp(key, "progress")) return switch_setting(p, f[1], "progress", &run->progress);
+    if (!strcmp(key, "writer_thread")) return switch_setting(p, f[1], "writer_thread", &run->writer_thread);
     if (!strcmp(key, "results")) {
         free(run->results);
         run->results = copy_text(f[1]);

@@ -19,16 +19,24 @@ double pt_motor_friction(double w_m, const pt_motor *m)
     return m->T_coulomb_Nm * tanh(w_m / m->w_coulomb_rad_s) + m->b_viscous_Nm_s * w_m;
 }
 
-/* motor_torque: kt i - friction(w_m) [N m] (ke = kt in SI) */
+/* motor_torque: kt i - friction(w_m) [N m] (ke = kt in SI); _of: with friction = motor_friction(w_m) given */
+double pt_motor_torque_of(double i, double friction, const pt_motor *m) { return m->kt_Nm_per_A * i - friction; }
+
 double pt_motor_torque(double i, double w_m, const pt_motor *m)
 {
-    return m->kt_Nm_per_A * i - pt_motor_friction(w_m, m);
+    return pt_motor_torque_of(i, pt_motor_friction(w_m, m), m);
 }
 
-/* motor_loss: copper, brush and friction losses [W] */
+/* motor_loss: copper, brush and friction losses [W]; _of: with brush = brush_drop(i), friction =
+   motor_friction(w_m) given */
+double pt_motor_loss_of(double i, double w_m, double brush, double friction, const pt_motor *m)
+{
+    return m->Ra_ohm * i * i + brush * i + friction * w_m;
+}
+
 double pt_motor_loss(double i, double w_m, const pt_motor *m)
 {
-    return m->Ra_ohm * i * i + pt_brush_drop(i, m) * i + pt_motor_friction(w_m, m) * w_m;
+    return pt_motor_loss_of(i, w_m, pt_brush_drop(i, m), pt_motor_friction(w_m, m), m);
 }
 
 /* steady_voltage: Ra i + V_brush(i) + ke w_m [V] */

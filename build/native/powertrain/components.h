@@ -70,6 +70,10 @@ double pt_brush_drop(double i, const pt_motor *m);
 double pt_motor_friction(double w_m, const pt_motor *m);
 double pt_motor_torque(double i, double w_m, const pt_motor *m);
 double pt_motor_loss(double i, double w_m, const pt_motor *m);
+/* the same with the tanh terms given (brush = brush_drop(i), friction = motor_friction(w_m)): a stepper holds
+   those fixed by a step */
+double pt_motor_torque_of(double i, double friction, const pt_motor *m);
+double pt_motor_loss_of(double i, double w_m, double brush, double friction, const pt_motor *m);
 double pt_steady_voltage(double i, double w_m, const pt_motor *m);
 /* regeneration_floor_current [A] (60 bisections, as the Python) and regeneration_floor_speed [rad/s] */
 double pt_regeneration_floor_current(double w_m, const pt_motor *m, double r_on);

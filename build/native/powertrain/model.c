@@ -160,13 +160,13 @@ static void physical_point(const pt_drive *d, const double *x, const double omeg
     p->P_loss_gear = 0.0;
     for (s = 0; s < 2; s++) {
         const double i = x[s], w_m = g->ratio * omega[s], volts = forms[s][0] * v_bus + forms[s][1];
-        const double tau_m = m->kt_Nm_per_A * i - held->friction[s];                  /* motor_torque */
+        const double tau_m = pt_motor_torque_of(i, held->friction[s], m);
         double conduction, switching;
         p->i[s] = i;
         p->di[s] = (volts - m->Ra_ohm * i - brush[s] - m->kt_Nm_per_A * w_m) / m->La_H;
         p->tau_wheel[s] = pt_wheel_torque(tau_m, w_m, g);
         p->P_wheel += p->tau_wheel[s] * omega[s];
-        p->P_loss_motor += m->Ra_ohm * i * i + brush[s] * i + held->friction[s] * w_m;   /* motor_loss */
+        p->P_loss_motor += pt_motor_loss_of(i, w_m, brush[s], held->friction[s], m);
         p->P_loss_gear += tau_m * w_m - p->tau_wheel[s] * omega[s];
         pt_chopper_losses(i, v_bus, c, &conduction, &switching);
         p->P_loss_chopper += 0.0 + conduction + switching;          /* sum() of the pair, from 0 */
