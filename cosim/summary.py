@@ -12,8 +12,19 @@ co-simulation's coupling error.
 Quantities that are undefined for a run are ``None`` (JSON ``null``):
 ``Wh_per_km`` of a run that did not move, the closure of a run that drew no
 energy.
+
+``warnings``: what the run's numbers say against trusting it, as sentences (empty when none): an energy
+closure beyond :data:`CLOSURE_WARNING`.
 """
 from __future__ import annotations
+
+# |energy closure| [1] beyond which a run's step does not resolve the powertrain-vehicle coupling. The
+# example scenarios close to 1e-5 at 10 ms. A drive held at its chopper's voltage limit (the design's top
+# speed) turns its wheel's speed into torque at about k^2 G^2 / R_a (50 N m s/rad on husky_24V at gear 95),
+# too stiff for a 10 ms Gauss-Seidel step against the LuGre wheels: the torque then alternates between two
+# values step by step (+5.9 and -1.75 N m) and the closure is -2.2e-2, E_batt 3.3 % high (the skid-steer
+# husky at gear 95 with 30 kg on short_mission.toml, 20 s); iterated steps or a 5 ms step close it to 1.4e-5.
+CLOSURE_WARNING = 1e-3
 
 LOSSES = {   # summary key -> result column
     "loss_motor_J": "powertrain.E_loss_motor", "loss_chopper_J": "powertrain.E_loss_chopper",
@@ -51,7 +62,20 @@ def summarize(final: dict, initial: dict) -> dict:
         "E_lost_regen_limits_J": {k.split("E_lost_")[1]: v for k, v in final.items() if "E_lost_" in k},
     }
     out.update(losses)
+    out["warnings"] = closure_warnings(out)
     return out
+
+
+def closure_warnings(summary: dict) -> list[str]:
+    """The sentence for an energy closure beyond :data:`CLOSURE_WARNING` (a list: empty, or that one)."""
+    closure = summary["energy_closure_rel_error"]
+    if closure is None or abs(closure) <= CLOSURE_WARNING:
+        return []
+    return [f"energy closure {closure:.2e} is beyond {CLOSURE_WARNING:g}: the communication step does not resolve "
+            f"the coupling of powertrain and vehicle (wheel work: powertrain {summary['wheel_work_powertrain_J']:.1f} J,"
+            f" vehicle {summary['wheel_work_vehicle_J']:.1f} J; a drive at its voltage limit, cause code 13, "
+            f"alternating with 6, is the known case); iterate the steps (simulation.iterations = 3, FMPy master) "
+            f"or shorten simulation.step_s"]
 
 
 def shown(value, spec: str) -> str:

@@ -97,6 +97,8 @@ def main(argv: list[str] | None = None) -> int:
             from cosim.route_report import route_lines
 
             print("\n".join(route_lines(summary)), file=sys.stderr)
+    for warning in summary["warnings"]:             # also when quiet: the numbers above are in doubt
+        print(f"gnt-cosim: warning: {warning}", file=sys.stderr)
     return 0
 
 
@@ -135,11 +137,24 @@ def _sweep(args) -> int:
     ok = sum(r["status"] == "ok" for r in run.rows)
     print(f"study: {len(run.rows)} points in the store ({ok} ok), {run.ran} run now, {run.skipped} skipped "
           f"(done before), {run.invalid} invalid; {run.wall_time_s:.0f} s; wrote {args.output}", file=sys.stderr)
+    _warn_of_closures(run.rows)
     if ok == 0:
         print("gnt-cosim: error: no point of the study succeeded (see report.md for each point's error)",
               file=sys.stderr)
         return 3
     return 0
+
+
+def _warn_of_closures(rows) -> None:
+    """One line naming the points whose energy closure is beyond cosim.summary.CLOSURE_WARNING."""
+    from cosim.summary import CLOSURE_WARNING
+
+    doubtful = [r["id"] for r in rows if r["status"] == "ok"
+                and abs(r["kpis"].get("energy_closure_rel_error") or 0.0) > CLOSURE_WARNING]
+    if doubtful:
+        print(f"gnt-cosim: warning: {len(doubtful)} points with an energy closure beyond {CLOSURE_WARNING:g} "
+              f"(the step does not resolve their powertrain-vehicle coupling; their KPIs are in doubt; "
+              f"points.csv, energy_closure_rel_error): {', '.join(map(str, doubtful))}", file=sys.stderr)
 
 
 if __name__ == "__main__":

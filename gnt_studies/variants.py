@@ -12,6 +12,13 @@ Two derived vehicle keys: ``vehicle.trailers`` (number of trailers: the chain
 is cut, or its last trailer repeated, with the initial headings to match) and
 ``vehicle.payload_kg`` (added to the body mass ``m`` of every trailer).
 
+A change of ``powertrain.gearbox.ratio`` also scales the vehicle's ``tractor.drive_inertia`` (the geared
+motor's inertia seen at the wheel, J_rotor G^2) by (G / G_file)^2, G_file the ratio of the powertrain file the
+variant starts from, unless the variant sets ``vehicle.tractor.drive_inertia`` itself: the rotor stays, the
+gearing that reflects it changes. (Kept at the file's value, a 100:1 variant of the 78.71:1 husky_24V would
+carry 0.62 of its rotor's inertia, and against the drive's back-EMF damping at top speed, which grows as G^2,
+that left its 10 ms co-simulation step unstable: closure -2.2e-2 to -2.8e-2 on battery_gearing.toml.)
+
 ``files.*`` changes apply first (they swap a whole file), then the derived
 keys, then the key changes.
 The variant's files go to one directory (``scenario.toml`` plus the changed
@@ -55,13 +62,16 @@ def write_variant(scenario_path: str | Path, changes: dict, out_dir: str | Path)
     files.update(by_part["files"])
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    written = {}
+    raws = {}
     for kind in ("vehicle", "powertrain", "driver"):
         source = scenario_file(kind, str(files.get(kind, "")), base)
-        raw = read_toml(source, kind)
-        absolute_references(kind, raw, source.parent)
-        if kind == "vehicle":
-            _derived_vehicle_keys(problems, raw, by_part[kind])
+        raws[kind] = read_toml(source, kind)
+        absolute_references(kind, raws[kind], source.parent)
+    derived = {}
+    _derived_vehicle_keys(problems, raws["vehicle"], by_part["vehicle"])
+    _drive_inertia_follows_the_gearing(raws, by_part, derived)
+    written = {}
+    for kind, raw in raws.items():
         for path, value in by_part[kind].items():
             _set(problems, raw, kind, path, value)
         target = out / f"{kind}.toml"
@@ -74,8 +84,9 @@ def write_variant(scenario_path: str | Path, changes: dict, out_dir: str | Path)
         raise ConfigError(problems, what="scenario variant")
     text = tomli_w.dumps({"files": written, "simulation": simulation})
     target = out / "scenario.toml"
-    target.write_text(f"# variant of {scenario_path}: {', '.join(f'{k} = {v!r}' for k, v in changes.items())}\n"
-                      + text)
+    told = ', '.join(f'{k} = {v!r}' for k, v in changes.items())
+    followed = ''.join(f"; {k} = {v!r} (follows powertrain.gearbox.ratio)" for k, v in derived.items())
+    target.write_text(f"# variant of {scenario_path}: {told}{followed}\n" + text)
     return target
 
 
@@ -95,6 +106,23 @@ def _set(problems: list, raw: dict, kind: str, path: str, value, must_exist: boo
 
 
 DERIVED_VEHICLE_KEYS = ("trailers", "payload_kg")
+
+
+def _drive_inertia_follows_the_gearing(raws: dict, by_part: dict, derived: dict) -> None:
+    """Scale the vehicle's ``tractor.drive_inertia`` by (G / G_file)^2 for a change of the gear ratio G (see
+    the module's text); the key changes it into ``by_part["vehicle"]`` and notes it in ``derived``. Values that
+    are not positive numbers are left to the variant's loading to report."""
+    if "gearbox.ratio" not in by_part["powertrain"] or "tractor.drive_inertia" in by_part["vehicle"]:
+        return
+    ratio, inertia = by_part["powertrain"]["gearbox.ratio"], raws["vehicle"].get("tractor", {}).get("drive_inertia")
+    ratio_file = raws["powertrain"].get("gearbox", {}).get("ratio")
+    if all(_positive_number(v) for v in (ratio, inertia, ratio_file)) and ratio != ratio_file:
+        scaled = float(inertia) * (float(ratio) / float(ratio_file)) ** 2
+        by_part["vehicle"]["tractor.drive_inertia"] = derived["vehicle.tractor.drive_inertia"] = scaled
+
+
+def _positive_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0
 
 
 def _derived_vehicle_keys(problems: list, raw: dict, changes: dict) -> None:

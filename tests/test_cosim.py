@@ -464,3 +464,63 @@ def test_build_after_running_fmus_in_this_process(short_run, tmp_path):
     assert {"binaries/linux64/Driver.so", "binaries/linux64/Driver_pythonfmu.so"} <= set(names)
     rerun = master.run(scenario, {**fmus, "driver": built}, tmp_path / "r2.csv", progress=False)
     assert rerun.completed, rerun.message
+
+
+TOP_SPEED_DRIVER = """
+[cycle]
+basis = "time"
+x = [0.0, 3.0, 10.0]
+speed_m_s = [0.0, 1.2, 1.2]
+[route]
+points = [[0.0, 0.0], [20.0, 0.0]]
+[controller]
+wheel_radius_m = 0.165
+mass_kg = 130.0
+resistance_N = 30.0
+kp_speed_N_s_per_m = 400.0
+ki_speed_N_per_m = 200.0
+kp_yaw_Nm_s = 20.0
+tau_max_Nm = 55.0
+"""
+
+
+def test_a_drive_at_its_voltage_limit_warns_of_the_closure_and_iterated_steps_close_it(tmp_path):
+    """The known case the closure warning is for (cosim/summary.py, CLOSURE_WARNING): the skid-steer husky
+    geared 100:1 by a hand-made powertrain file (its drive inertia left at the 78.71:1 value, 0.37 kg m2; a
+    study's variant would scale it, tests/test_variants.py) asked for 1.2 m/s, above its top speed (about
+    1.0 m/s), holds its drives at the chopper's voltage limit, where torque falls with wheel speed at about
+    eta G^2 kt^2 / Ra (62 N m s/rad); against the 0.46 kg m2 of the drive and wheels that is stable for steps
+    below 7 ms, and at 10 ms the Gauss-Seidel coupling turns it into a torque alternating step by step: the
+    run's energy closure is percents.
+    gnt-cosim prints the warning and writes it to summary.json; three iterations a step close the run to the
+    5 ms one (E_batt within 0.2 %, closure within 1e-4)."""
+    from cosim import master
+    from cosim.scenario import load_scenario
+    from cosim.summary import summarize
+    from powertrain.config import PRESET_DIR
+
+    (tmp_path / "driver.toml").write_text(TOP_SPEED_DRIVER)
+    geared = (PRESET_DIR / "husky_24V.toml").read_text().replace("ratio = 78.71", "ratio = 100.0", 1)
+    assert "ratio = 100.0" in geared
+    (tmp_path / "powertrain.toml").write_text(geared)
+    path = tmp_path / "scenario.toml"
+    path.write_text('[files]\nvehicle = "husky_G2T"\npowertrain = "powertrain.toml"\ndriver = "driver.toml"\n'
+                    '[simulation]\nt_end_s = 10.0\nstep_s = 0.01\noutput_interval_s = 0.1\n')
+    proc = gnt_cosim("run", path, "-o", tmp_path / "out", "--quiet", "--no-plots")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "out/summary.json").read_text())
+    print("closure at 10 ms", summary["energy_closure_rel_error"], "E_batt", summary["E_batt_J"])
+    assert summary["energy_closure_rel_error"] < -1e-2
+    assert len(summary["warnings"]) == 1 and "simulation.iterations" in summary["warnings"][0]
+    assert "gnt-cosim: warning: energy closure" in proc.stderr
+    fmus = {name: next((tmp_path / "out/fmus" / name).glob("*.fmu")) for name in master.ORDER}
+    scenario = load_scenario(path)
+    fine, iterated = (summarize(run.final, run.initial) for run in (
+        master.run(scenario, fmus, tmp_path / "fine.csv", progress=False, step=0.005),
+        master.run(scenario, fmus, tmp_path / "iterated.csv", progress=False, iterations=3)))
+    print("E_batt 5 ms", fine["E_batt_J"], "iterated 10 ms", iterated["E_batt_J"], "closures",
+          fine["energy_closure_rel_error"], iterated["energy_closure_rel_error"])
+    assert abs(fine["energy_closure_rel_error"]) < 1e-4 and abs(iterated["energy_closure_rel_error"]) < 1e-4
+    assert iterated["E_batt_J"] == pytest.approx(fine["E_batt_J"], rel=2e-3)
+    assert summary["E_batt_J"] > 1.01 * fine["E_batt_J"]            # the alternating torque's cost: percents
+    assert fine["warnings"] == [] and iterated["warnings"] == []

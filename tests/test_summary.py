@@ -100,3 +100,36 @@ def test_undefined_values_are_shown_as_not_available():
     from cosim.summary import shown
 
     assert shown(None, ".2f") == "n/a" and shown(22.04166, ".2f") == "22.04" and shown(1.37e-5, ".2e") == "1.37e-05"
+
+
+def test_a_closure_beyond_the_bound_is_a_warning_that_names_it_and_the_remedy():
+    from cosim.summary import CLOSURE_WARNING
+
+    values = final_values()
+    base = summarize(values, {"gnt.KE": KE0, "gnt.PE": PE0})
+    assert abs(base["energy_closure_rel_error"]) <= CLOSURE_WARNING and base["warnings"] == []
+    e_batt = values["powertrain.E_batt"]
+    for factor, warned in ((1.0 + 0.9 * CLOSURE_WARNING, False), (1.0 + 1.1 * CLOSURE_WARNING, True),
+                           (1.0 - 1.1 * CLOSURE_WARNING, True)):
+        # E_batt scaled with the accounted terms fixed: the closure is about 1 - 1/factor of either sign
+        s = summarize({**values, "powertrain.E_batt": e_batt * factor}, {"gnt.KE": KE0, "gnt.PE": PE0})
+        assert bool(s["warnings"]) == warned, (factor, s["energy_closure_rel_error"])
+        if warned:
+            assert f"{s['energy_closure_rel_error']:.2e}" in s["warnings"][0]
+            assert "simulation.iterations" in s["warnings"][0] and "simulation.step_s" in s["warnings"][0]
+    assert summarize({**values, "powertrain.E_batt": 0.0}, {})["warnings"] == []      # no closure: no warning
+
+
+def test_a_sweep_names_its_points_with_a_closure_beyond_the_bound(capsys):
+    from gnt_cli.gnt_cosim import _warn_of_closures
+
+    rows = [{"id": "f8203d8b4cfe", "status": "ok", "kpis": {"energy_closure_rel_error": -2.2e-2}},
+            {"id": "0734828d6ba3", "status": "ok", "kpis": {"energy_closure_rel_error": 1.5e-5}},
+            {"id": "7c5ab571dc54", "status": "failed", "kpis": {}},
+            {"id": "78eba9df9de1", "status": "ok", "kpis": {"energy_closure_rel_error": None}}]
+    _warn_of_closures(rows)
+    err = capsys.readouterr().err
+    assert err.startswith("gnt-cosim: warning: 1 points with an energy closure beyond 0.001")
+    assert err.rstrip().endswith(": f8203d8b4cfe")
+    _warn_of_closures(rows[1:])
+    assert capsys.readouterr().err == ""

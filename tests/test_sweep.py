@@ -59,26 +59,28 @@ def cluster():
 
 # regression values of the serial study's four points (3 s of the default field), measured since the default
 # vehicle is the skid-steer husky (issue 16; the two-wheel one gave 37.2117 Wh/km at (4, 70.0)) and the vehicle
-# FMU starts LuGre on DOP853: (cells in parallel, gear ratio) -> KPIs
+# FMU starts LuGre on DOP853 (at 70:1 since the variants scale the geared rotor's inertia, tractor.drive_inertia,
+# with the square of the gear ratio: 0.293 kg m2 instead of 0.37; before, 40.99936 Wh/km at (4, 70.0), the
+# distance 1.2722492 m): (cells in parallel, gear ratio) -> KPIs
 SERIAL_KPIS = {
-    (4, 70.0): {"Wh_per_km": 40.99935937842518, "E_batt_J": 187.7810531377683, "P_batt_peak_W": 94.91368738300392,
-                "P_batt_rms_W": 65.41317118699476, "C_rate_peak": 0.3431136191203064,
-                "SOC_final": 0.7998122975406105, "loss_motor_J": 27.96501957069342,
-                "loss_chopper_J": 10.664445030758303, "loss_gear_J": 17.710112434024033,
-                "loss_battery_J": 0.5797533351266103, "speed_rms_error_m_s": 0.01286002715526758,
-                "distance_m": 1.2722492360899822},
+    (4, 70.0): {"Wh_per_km": 40.20458982276485, "E_batt_J": 185.03416763012603, "P_batt_peak_W": 93.0991489466307,
+                "P_batt_rms_W": 64.34217188700998, "C_rate_peak": 0.3365246611404921,
+                "SOC_final": 0.7998150433340072, "loss_motor_J": 27.465264931878732,
+                "loss_chopper_J": 10.618251775869009, "loss_gear_J": 17.273707820933875,
+                "loss_battery_J": 0.5614807067462996, "speed_rms_error_m_s": 0.014870172763420494,
+                "distance_m": 1.278420700816457},
     (4, 78.71): {"Wh_per_km": 40.861294278310886, "E_batt_J": 187.1487066403188,
                  "P_batt_peak_W": 95.49569844686114, "P_batt_rms_W": 65.4428027085189,
                  "C_rate_peak": 0.3452265253403551, "SOC_final": 0.7998129296358466,
                  "loss_motor_J": 27.518424987387647, "loss_chopper_J": 10.480582650808522,
                  "loss_gear_J": 17.710080884994902, "loss_battery_J": 0.5783089674904941,
                  "speed_rms_error_m_s": 0.012860077222156763, "distance_m": 1.2722492706778248},
-    (8, 70.0): {"Wh_per_km": 40.93404461130627, "E_batt_J": 187.4819369071606, "P_batt_peak_W": 94.91442650533581,
-                "P_batt_rms_W": 65.41379113562195, "C_rate_peak": 0.17116269305067328,
-                "SOC_final": 0.7999062992642351, "loss_motor_J": 27.965007826758747,
-                "loss_chopper_J": 10.666509567561146, "loss_gear_J": 17.710096884496267,
-                "loss_battery_J": 0.28888095574139305, "speed_rms_error_m_s": 0.012860109285206006,
-                "distance_m": 1.2722494515765541},
+    (8, 70.0): {"Wh_per_km": 40.14164752959622, "E_batt_J": 184.74450232176375, "P_batt_peak_W": 93.0999812786276,
+                "P_batt_rms_W": 64.34282697031296, "C_rate_peak": 0.16788335627928522,
+                "SOC_final": 0.7999076674084113, "loss_motor_J": 27.465259554596212,
+                "loss_chopper_J": 10.620235967000676, "loss_gear_J": 17.27370015177153,
+                "loss_battery_J": 0.2797939902693223, "speed_rms_error_m_s": 0.014870199735768341,
+                "distance_m": 1.278420804072992},
     (8, 78.71): {"Wh_per_km": 40.79612536498933, "E_batt_J": 186.8502361164225, "P_batt_peak_W": 95.49664132315047,
                  "P_batt_rms_W": 65.44344209023312, "C_rate_peak": 0.17221483603673196,
                  "SOC_final": 0.7999066149824188, "loss_motor_J": 27.518423310594617,
@@ -110,14 +112,20 @@ def test_serial_run_writes_store_table_plots_and_report(serial):
         assert k["Wh_per_tkm"] == pytest.approx(k["Wh_per_km"] / (k["vehicle_mass_kg"] / 1000.0), rel=1e-12)
         # 104 kg: the skid-steer husky_G2T (40 kg, four 2.5 kg wheels) and two trailers; 109 kg with the two-wheel one
         assert k["vehicle_mass_kg"] == 104.0 and k["E_regen_batt_J"] == 0.0 and k["mission_time_s"] == 3.0
-        # the drive is current (torque) controlled below its limits: every design gets the same wheel
-        # torques, so the same motion and the same mechanical losses, up to the integration of the currents'
-        # transients, whose error depends on the design (measured spread 4.6e-7 relative at the FMUs'
-        # integrator.atol_current_A of 1e-4 A; 6e-13 when the currents had atol 1e-9 A); a design that
-        # changed the torques would move them by 1e-3 and more
-        assert k["distance_m"] == pytest.approx(kpis[(4, 70.0)]["distance_m"], rel=2e-6)
-        assert k["loss_rolling_J"] == pytest.approx(kpis[(4, 70.0)]["loss_rolling_J"], rel=2e-6)
-        assert k["tau_wheel_peak_Nm"] == pytest.approx(kpis[(4, 70.0)]["tau_wheel_peak_Nm"], rel=2e-6)
+    for (cells, ratio), k in kpis.items():
+        # the drive is current (torque) controlled below its limits: at one gear ratio (so one drive inertia)
+        # every pack gets the same wheel torques, so the same motion and the same mechanical losses, up to the
+        # integration of the currents' transients, whose error depends on the design (measured spread 4.6e-7
+        # relative at the FMUs' integrator.atol_current_A of 1e-4 A; 6e-13 when the currents had atol 1e-9 A);
+        # a design that changed the torques would move them by 1e-3 and more
+        same = kpis[(4, ratio)]
+        assert k["distance_m"] == pytest.approx(same["distance_m"], rel=2e-6)
+        assert k["loss_rolling_J"] == pytest.approx(same["loss_rolling_J"], rel=2e-6)
+        assert k["tau_wheel_peak_Nm"] == pytest.approx(same["tau_wheel_peak_Nm"], rel=2e-6)
+    # the lighter geared rotor at 70:1 (its inertia 0.79 of the 78.71:1 one's) lets the speed loop bring the
+    # tractor up faster with less torque: measured 0.49 % farther in the 3 s, a 2.4 % lower torque peak
+    assert kpis[(4, 70.0)]["distance_m"] > 1.003 * kpis[(4, 78.71)]["distance_m"]
+    assert kpis[(4, 70.0)]["tau_wheel_peak_Nm"] < 0.99 * kpis[(4, 78.71)]["tau_wheel_peak_Nm"]
     for ratio in (70.0, 78.71):
         four, eight = kpis[(4, ratio)], kpis[(8, ratio)]
         # twice the cells in parallel: twice the capacity and the pack energy, exactly (4 and 8 x 2.5 A h)
@@ -297,9 +305,9 @@ def test_a_failed_point_is_retried_on_a_rerun_and_finished_ones_are_not(tmp_path
     rows = {r["id"]: r for r in second.rows}
     assert set(rows) == {failed_id, ok_id} and all(r["status"] == "ok" for r in rows.values())
     assert rows[failed_id]["error"] == "" and rows[failed_id]["kpis"]["completed"]
-    # regression value of the retried point (45.084493 with the two-wheel default vehicle before issue 16), and its
-    # closure (measured -4.4e-6)
-    assert rows[failed_id]["kpis"]["Wh_per_km"] == pytest.approx(49.81921894530051, rel=1e-6)
+    # regression value of the retried point (45.084493 with the two-wheel default vehicle before issue 16,
+    # 49.819219 before the variants scaled the drive inertia with the gear ratio), and its closure (measured -4.4e-6)
+    assert rows[failed_id]["kpis"]["Wh_per_km"] == pytest.approx(48.834023396252036, rel=1e-6)
     assert abs(rows[failed_id]["kpis"]["energy_closure_rel_error"]) < 8e-6
     assert rows[ok_id]["kpis"] == status[78.71]["kpis"]              # the finished point kept its row
     with sqlite3.connect(out / "results.sqlite") as db:
