@@ -66,10 +66,15 @@ def summarize(final: dict, initial: dict) -> dict:
     return out
 
 
+def closure_in_doubt(closure: float | None) -> bool:
+    """Whether an energy closure [1] (None: the run drew no energy) is beyond :data:`CLOSURE_WARNING`."""
+    return closure is not None and abs(closure) > CLOSURE_WARNING
+
+
 def closure_warnings(summary: dict) -> list[str]:
     """The sentence for an energy closure beyond :data:`CLOSURE_WARNING` (a list: empty, or that one)."""
     closure = summary["energy_closure_rel_error"]
-    if closure is None or abs(closure) <= CLOSURE_WARNING:
+    if not closure_in_doubt(closure):
         return []
     return [f"energy closure {closure:.2e} is beyond {CLOSURE_WARNING:g}: the communication step does not resolve "
             f"the coupling of powertrain and vehicle (wheel work: powertrain {summary['wheel_work_powertrain_J']:.1f} J,"

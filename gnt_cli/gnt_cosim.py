@@ -147,10 +147,10 @@ def _sweep(args) -> int:
 
 def _warn_of_closures(rows) -> None:
     """One line naming the points whose energy closure is beyond cosim.summary.CLOSURE_WARNING."""
-    from cosim.summary import CLOSURE_WARNING
+    from cosim.summary import CLOSURE_WARNING, closure_in_doubt
 
-    doubtful = [r["id"] for r in rows if r["status"] == "ok"
-                and abs(r["kpis"].get("energy_closure_rel_error") or 0.0) > CLOSURE_WARNING]
+    doubtful = [r["id"] for r in rows
+                if r["status"] == "ok" and closure_in_doubt(r["kpis"].get("energy_closure_rel_error"))]
     if doubtful:
         print(f"gnt-cosim: warning: {len(doubtful)} points with an energy closure beyond {CLOSURE_WARNING:g} "
               f"(the step does not resolve their powertrain-vehicle coupling; their KPIs are in doubt; "

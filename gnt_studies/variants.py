@@ -67,9 +67,8 @@ def write_variant(scenario_path: str | Path, changes: dict, out_dir: str | Path)
         source = scenario_file(kind, str(files.get(kind, "")), base)
         raws[kind] = read_toml(source, kind)
         absolute_references(kind, raws[kind], source.parent)
-    derived = {}
     _derived_vehicle_keys(problems, raws["vehicle"], by_part["vehicle"])
-    _drive_inertia_follows_the_gearing(raws, by_part, derived)
+    derived = _drive_inertia_follows_the_gearing(raws, by_part)
     written = {}
     for kind, raw in raws.items():
         for path, value in by_part[kind].items():
@@ -108,17 +107,20 @@ def _set(problems: list, raw: dict, kind: str, path: str, value, must_exist: boo
 DERIVED_VEHICLE_KEYS = ("trailers", "payload_kg")
 
 
-def _drive_inertia_follows_the_gearing(raws: dict, by_part: dict, derived: dict) -> None:
+def _drive_inertia_follows_the_gearing(raws: dict, by_part: dict) -> dict:
     """Scale the vehicle's ``tractor.drive_inertia`` by (G / G_file)^2 for a change of the gear ratio G (see
-    the module's text); the key changes it into ``by_part["vehicle"]`` and notes it in ``derived``. Values that
-    are not positive numbers are left to the variant's loading to report."""
+    the module's text): the scaled value goes into the key changes ``by_part["vehicle"]`` and is returned as
+    ``{"vehicle.tractor.drive_inertia": value}`` for the variant's header ({} when nothing follows). Values
+    that are not positive numbers are left to the variant's loading to report."""
     if "gearbox.ratio" not in by_part["powertrain"] or "tractor.drive_inertia" in by_part["vehicle"]:
-        return
+        return {}
     ratio, inertia = by_part["powertrain"]["gearbox.ratio"], raws["vehicle"].get("tractor", {}).get("drive_inertia")
     ratio_file = raws["powertrain"].get("gearbox", {}).get("ratio")
-    if all(_positive_number(v) for v in (ratio, inertia, ratio_file)) and ratio != ratio_file:
-        scaled = float(inertia) * (float(ratio) / float(ratio_file)) ** 2
-        by_part["vehicle"]["tractor.drive_inertia"] = derived["vehicle.tractor.drive_inertia"] = scaled
+    if not all(_positive_number(v) for v in (ratio, inertia, ratio_file)) or ratio == ratio_file:
+        return {}
+    scaled = float(inertia) * (float(ratio) / float(ratio_file)) ** 2
+    by_part["vehicle"]["tractor.drive_inertia"] = scaled
+    return {"vehicle.tractor.drive_inertia": scaled}
 
 
 def _positive_number(value) -> bool:

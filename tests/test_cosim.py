@@ -84,13 +84,7 @@ def check_energy_accounts(r: dict, summary: dict, closure: float, vehicle_J: flo
     return accounts
 
 
-SHORT_DRIVER = """
-[cycle]
-basis = "time"
-x = [0.0, 3.0, 8.0, 9.0, 12.0]
-speed_m_s = [0.0, 1.0, 1.0, 0.0, 0.0]
-[route]
-points = [[0.0, 0.0], [6.0, 0.0], [12.0, 2.0]]
+CONTROLLER_130KG = """
 [controller]
 wheel_radius_m = 0.165
 mass_kg = 130.0
@@ -100,6 +94,14 @@ ki_speed_N_per_m = 200.0
 kp_yaw_Nm_s = 20.0
 tau_max_Nm = 55.0
 """
+SHORT_DRIVER = """
+[cycle]
+basis = "time"
+x = [0.0, 3.0, 8.0, 9.0, 12.0]
+speed_m_s = [0.0, 1.0, 1.0, 0.0, 0.0]
+[route]
+points = [[0.0, 0.0], [6.0, 0.0], [12.0, 2.0]]
+""" + CONTROLLER_130KG
 
 
 def scenario(tmp_path, driver=SHORT_DRIVER, t_end=12.0, extra="", vehicle="husky_G2T_diff"):
@@ -473,15 +475,7 @@ x = [0.0, 3.0, 10.0]
 speed_m_s = [0.0, 1.2, 1.2]
 [route]
 points = [[0.0, 0.0], [20.0, 0.0]]
-[controller]
-wheel_radius_m = 0.165
-mass_kg = 130.0
-resistance_N = 30.0
-kp_speed_N_s_per_m = 400.0
-ki_speed_N_per_m = 200.0
-kp_yaw_Nm_s = 20.0
-tau_max_Nm = 55.0
-"""
+""" + CONTROLLER_130KG
 
 
 def test_a_drive_at_its_voltage_limit_warns_of_the_closure_and_iterated_steps_close_it(tmp_path):

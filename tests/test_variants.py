@@ -28,7 +28,7 @@ def test_the_drive_inertia_scales_as_the_square_of_the_gear_ratio(tmp_path):
     assert inertia == pytest.approx(INERTIA_FILE * (100.0 / RATIO_FILE) ** 2, rel=1e-15)      # 0.5972 kg m2
     assert f"vehicle.tractor.drive_inertia = {inertia!r} (follows powertrain.gearbox.ratio)" in header
     inertia, _, _ = variant(tmp_path, {"powertrain.gearbox.ratio": 60.0})
-    assert inertia == pytest.approx(0.37 * (60.0 / 78.71) ** 2, rel=1e-15) and inertia < INERTIA_FILE
+    assert inertia == pytest.approx(INERTIA_FILE * (60.0 / RATIO_FILE) ** 2, rel=1e-15) and inertia < INERTIA_FILE
 
 
 def test_the_files_ratio_or_an_explicit_inertia_leaves_it_as_given(tmp_path):
